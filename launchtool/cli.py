@@ -195,7 +195,7 @@ def schema(
     from launchtool.config.files import SteeringFile
     from launchtool.config.mission import Mission
     from launchtool.config.vehicle import Vehicle
-    from launchtool.environment.wind import WindFile
+    from launchtool.config.wind import WindFile
     from launchtool.outputs.atomic import write_text_atomic
 
     for name, model in (

@@ -17,20 +17,25 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from launchtool.config.files import LoadedMission, load_mission
 from launchtool.config.loading import read_yaml_mapping
 from launchtool.errors import InputError
 from launchtool.optimize.driver import OptimizationResult, ProgressCallback, optimize
 from launchtool.optimize.nlp import TrajectoryNLP
 from launchtool.optimize.run import check_optimisable, run_optimize
-from launchtool.optimize.variables import bind_variables, steering_document
+from launchtool.optimize.variables import (
+    CaseBuilder,
+    VariableBinding,
+    bind_variables,
+    steering_document,
+)
 from launchtool.outputs.atomic import write_text_atomic
-from launchtool.simulation import layout as L
+from launchtool.simulation.problem import Problem, ProblemInfo, compile_problem
 from launchtool.simulation.run import (
     Trajectory,
     attitude_command_history,
     fly,
     handover_at,
-    prepare,
     resample_history,
 )
 
@@ -95,74 +100,103 @@ def first_stage_metrics(runs: dict[str, Trajectory], window_s: tuple[float, floa
     return metrics
 
 
-def _reoptimise_upper_stage(mission_path: Path, steering_path: Path, trajectory: Trajectory,
-                            phase: int, out_path: Path) -> tuple[OptimizationResult, Path]:
+def _compile(loaded: LoadedMission, model: str,
+             command: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+             ) -> tuple[Problem, ProblemInfo]:
+    return compile_problem(loaded.mission, loaded.vehicle, loaded.wind, loaded.mission_path,
+                           loaded.vehicle_path, model=model, command=command)
+
+
+@dataclass
+class Plan:
+    """The first-stage steering every model flies: the mission (with any steering file)
+    and the optimised values on top."""
+
+    loaded: LoadedMission
+    bindings: list[VariableBinding]
+    x: np.ndarray
+    document: dict
+
+    def problem(self, model: str, command=None) -> tuple[Problem, ProblemInfo]:
+        """The plan compiled for a model."""
+        problem, info = _compile(self.loaded, model, command)
+        if self.bindings:
+            problem = CaseBuilder(problem, info, self.bindings).case(self.x)
+        return problem, info
+
+
+def _reoptimise_upper_stage(plan: Plan, trajectory: Trajectory, phase: int, out_path: Path
+                            ) -> tuple[OptimizationResult, list[VariableBinding]]:
     """Re-optimise the variables of phases from ``phase`` on, in the 3DOF, from the state the
     trajectory hands over there; write the combined steering file."""
-    problem, info, _ = prepare(mission_path, steering_path)
-    n_base = 8 + problem.elements.shape[0]
-    handover, theta, psi = handover_at(trajectory, phase, n_base)
-    scalars = problem.scalars.copy()
-    scalars[L.SC_THETA0] = theta
-    scalars[L.SC_PSI0] = psi
-    problem = problem._replace(scalars=scalars)
+    problem, info = plan.problem("3dof")
+    handover, theta, psi = handover_at(trajectory, phase, problem)
+    problem = problem._replace(steering=problem.steering._replace(theta0_rad=theta,
+                                                                  psi0_rad=psi))
+    current = {b.binding.path: x for b, x in zip(plan.bindings, plan.x, strict=True)}
     bindings = [b for b in bind_variables(info.mission, problem, info, from_current=True)
                 if b.kind != "azimuth" and b.phase >= phase]
     if not bindings:
-        raise InputError(str(mission_path), "optimization.variables",
+        raise InputError(str(info.mission_path), "optimization.variables",
                          "compare re-optimises the upper stage, but no variable steers a "
                          "phase after first-stage flight")
+    # Start from the plan's values (the mission's, where the plan did not set them).
+    bindings = [VariableBinding(b.variable, b.binding, current.get(b.binding.path, b.initial))
+                for b in bindings]
     nlp = TrajectoryNLP(problem, info, bindings, handover=handover)
     assert info.mission.optimization is not None
     settings = info.mission.optimization.optimizer
     result = optimize(nlp, settings.model_copy(update={"tolerance": UPPER_STAGE_TOLERANCE}))
-    document = read_yaml_mapping(steering_path)
     upper = steering_document(info.mission, bindings, result.x)
+    document = dict(plan.document)
     phases = dict(document.get("phases", {}))
     for name, fields in upper["phases"].items():  # type: ignore[union-attr]
         phases[name] = {**phases.get(name, {}), **fields}
     document["phases"] = phases
     write_text_atomic(out_path, yaml.safe_dump(document, sort_keys=False))
-    return result, out_path
+    return result, bindings
 
 
 def run_compare(mission_path: Path, out_dir: Path, steering_path: Path | None = None,
                 progress: ProgressCallback | None = None,
                 say=lambda text: None) -> CompareOutcome:
     """Fly one steering in the three models and measure how far each is from the 6DOF."""
-    problem, info, _ = prepare(mission_path)
-    check_optimisable(info.mission, mission_path)
-    phase = first_open_phase(info.mission)
+    loaded = load_mission(mission_path, steering_path)
+    check_optimisable(loaded.mission, mission_path)
+    phase = first_open_phase(loaded.mission)
     if steering_path is None:
         say("optimising the plain 3DOF (the planners' procedure)")
         planned = run_optimize(mission_path, out_dir / "plan_3dof", model="3dof",
-                               progress=progress)
+                               progress=progress, prepared=_compile(loaded, "3dof"))
         if not planned.converged:
             raise InputError(str(mission_path), "optimization",
                              "the plain-3DOF optimisation did not converge; see "
                              f"{out_dir / 'plan_3dof' / 'report.md'}")
         steering_path = planned.steering_path
+        plan = Plan(loaded, planned.bindings, planned.result.x,
+                    steering_document(loaded.mission, planned.bindings, planned.result.x))
+    else:
+        plan = Plan(loaded, [], np.zeros(0), read_yaml_mapping(steering_path))
     first = {
-        "3dof": fly(*prepare(mission_path, steering_path)[:2], model="3dof"),
-        "enhanced": fly(*prepare(mission_path, steering_path, model="enhanced")[:2],
-                        model="enhanced"),
+        "3dof": fly(*plan.problem("3dof"), model="3dof"),
+        "enhanced": fly(*plan.problem("enhanced"), model="enhanced"),
     }
     command = attitude_command_history(first["enhanced"])
-    first["6dof"] = fly(*prepare(mission_path, steering_path, model="6dof",
-                                 command=command)[:2], model="6dof")
+    first["6dof"] = fly(*plan.problem("6dof", command), model="6dof")
     runs: dict[str, ModelRun] = {}
     for model in MODELS:
         if first[model].status not in ("inserted", "propellant_depleted", "time_limit"):
             raise InputError(str(mission_path), "phases",
                              f"the {model} first stage ended in {first[model].status}")
         say(f"re-optimising the upper stage after the {model} first stage")
-        result, path = _reoptimise_upper_stage(mission_path, steering_path, first[model],
-                                               phase, out_dir / f"steering_{model}.yaml")
-        problem, info, _ = prepare(mission_path, path, model=model,
-                                   command=command if model == "6dof" else None)
+        path = out_dir / f"steering_{model}.yaml"
+        result, upper = _reoptimise_upper_stage(plan, first[model], phase, path)
+        problem, info = plan.problem(model, command if model == "6dof" else None)
+        problem = CaseBuilder(problem, info, upper).case(result.x)
         runs[model] = ModelRun(model, fly(problem, info, model=model), result, path)
+    mission = loaded.mission
     start = next((float(first["3dof"].phase_times[p, 0])
-                  for p, ph in enumerate(info.mission.phases)
+                  for p, ph in enumerate(mission.phases)
                   if ph.steering.law == "pitch_over"), 0.0)
     window = (start, float(runs["6dof"].trajectory.phase_times[phase, 0]))
     metrics = first_stage_metrics({m: r.trajectory for m, r in runs.items()}, window)

@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from launchtool.config.loading import load_model, read_yaml_mapping, validate_mapping
 from launchtool.config.mission import Mission
 from launchtool.config.vehicle import Vehicle
-from launchtool.environment.wind import WindProfile, load_wind_profile
+from launchtool.config.wind import WindProfile, load_wind_profile
 from launchtool.errors import InputError
 
 

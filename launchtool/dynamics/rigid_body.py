@@ -15,39 +15,12 @@ down. Forces and moments:
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from launchtool.dynamics.translational import (
-    W_AXIS,
-    W_GRAVITY,
-    W_SPARE,
-    W_TMP,
-    air_data,
-    common_aux,
-    mass_and_thrust,
-)
-from launchtool.environment.earth import gravity_eci
-from launchtool.guidance.autopilot import (
-    BK_KIND,
-    BK_ORDER,
-    BK_STATE,
-    BLOCK_KIND_S,
-    DS_HEADER,
-    block_derivative,
-    block_output,
-    block_step,
-)
-from launchtool.guidance.enhanced import scheduled_coefficients
-from launchtool.guidance.steering import angles_from_axis
-from launchtool.numerics import interp_clamped
-from launchtool.simulation.layout import (
-    AE_CLP,
-    AE_CMQ,
-    AE_CNR,
-    AE_LREF,
-    AE_SPAN,
-    AE_SREF,
+from launchtool.dynamics.channels import (
     AX_ACC_YAW,
     AX_ERR_PITCH,
     AX_ERR_ROLL,
@@ -64,31 +37,102 @@ from launchtool.simulation.layout import (
     AX_ROLL_RATE,
     AX_YAW_GIMBAL,
     AX_YAW_RATE,
-    ENV_GRAVITY,
-    ENV_J2,
-    ENV_J2_RADIUS,
-    ENV_MU,
-    PH_AERO,
-    PH_POWERED,
-    PS_PSI,
-    RO_GIMBAL_LIMIT,
-    RO_X_GIMBAL,
-    RO_X_SENSOR,
-    SX_ACT0,
-    SX_AUTOPILOT,
-    SX_COMMAND,
-    SX_DELAY,
-    SX_IDEAL,
-    SX_NCONT,
-    SX_NDISC,
-    SX_Q0,
-    SX_ROLL_KD,
-    SX_ROLL_KP,
-    SX_W0,
-    SX_WN,
-    SX_ZETA,
 )
-from launchtool.vehicle.aerodynamics import aero_coefficients, center_of_pressure
+from launchtool.dynamics.state import PS_IGNITION, PS_PSI, StateLayout
+from launchtool.dynamics.translational import (
+    W_AXIS,
+    W_BODY_AIR,
+    W_GRAVITY,
+    W_HELD,
+    W_RELATIVE,
+    W_SPARE,
+    W_TMP,
+    PhaseModel,
+    air_data,
+    common_aux,
+)
+from launchtool.environment.atmosphere import Atmosphere
+from launchtool.environment.earth import Earth, gravity_of
+from launchtool.environment.wind import Wind
+from launchtool.guidance.autopilot import (
+    BK_KIND,
+    BK_ORDER,
+    BK_STATE,
+    BLOCK_KIND_S,
+    DS_HEADER,
+    block_derivative,
+    block_output,
+    block_step,
+)
+from launchtool.guidance.enhanced import PitchLoop, scheduled_coefficients
+from launchtool.guidance.steering import angles_from_axis
+from launchtool.numerics import hot, interp_table
+from launchtool.vehicle.aerodynamics import (
+    AE_CLP,
+    AE_CMQ,
+    AE_CNR,
+    AE_LREF,
+    AE_SPAN,
+    AE_SREF,
+    Aero,
+    aero_coefficients,
+    center_of_pressure,
+)
+from launchtool.vehicle.mass_properties import MassProperties, mass_properties_at
+from launchtool.vehicle.propulsion import Propulsion, mass_and_thrust
+
+# Rows of RigidBody.command: the commanded attitude history the 6DOF flies
+CMD_TIME = 0
+CMD_PITCH = 1
+CMD_YAW = 2
+
+
+class RigidBody(NamedTuple):
+    """The 6DOF's flight computer, actuator and commanded attitude."""
+
+    autopilot: bool  # False: a free rigid body (no control at all)
+    ideal_actuator: bool
+    has_command: bool
+    period_s: float  # autopilot sample period
+    substeps: int  # integration steps per sample
+    natural_frequency_rad_s: float  # actuator
+    damping: float
+    rate_limit_rad_s: float
+    roll_kp: float  # roll attitude gain (1/s^2)
+    roll_kd: float  # roll rate gain (1/s)
+    filters_per_channel: int  # continuous autopilot states per channel
+    discrete_per_channel: int
+    delay_samples: int
+    dstate_size: int  # size of the autopilot's discrete state
+    blocks: np.ndarray  # (N_BLOCKS, BK_SIZE) int, guidance.autopilot
+    matrices: np.ndarray  # the blocks' state-space matrices, flat
+    command: np.ndarray  # (3, n): time (s), launch-frame pitch and yaw (rad)
+
+
+def compile_rigid_body(autopilot: bool, ideal_actuator: bool, period_s: float, substeps: int,
+                       natural_frequency_rad_s: float, damping: float, rate_limit_rad_s: float,
+                       roll_kp: float, roll_kd: float, filters_per_channel: int,
+                       discrete_per_channel: int, delay: int, blocks: np.ndarray,
+                       matrices: np.ndarray, command: np.ndarray | None) -> RigidBody:
+    """The record (``command`` None: no commanded attitude)."""
+    has_command = command is not None
+    table = np.zeros((3, 1)) if command is None else np.vstack(command)
+    return RigidBody(bool(autopilot), bool(ideal_actuator), has_command, float(period_s),
+                     int(substeps), float(natural_frequency_rad_s), float(damping),
+                     float(rate_limit_rad_s), float(roll_kp), float(roll_kd),
+                     int(filters_per_channel), int(discrete_per_channel), int(delay),
+                     DS_HEADER + 2 * int(discrete_per_channel) + 2 * (int(delay) + 1),
+                     np.ascontiguousarray(blocks, dtype=np.int64),
+                     np.ascontiguousarray(matrices, dtype=np.float64),
+                     np.ascontiguousarray(table, dtype=np.float64))
+
+
+def no_rigid_body(n_blocks: int, block_columns: int) -> RigidBody:
+    """Stand-in for the point-mass models (never read)."""
+    return compile_rigid_body(False, True, 1.0, 1, 1.0, 1.0, 1.0, 0.0, 0.0, 0, 0, 0,
+                              np.zeros((n_blocks, block_columns), dtype=np.int64),
+                              np.zeros(1), None)
+
 
 N_SENSOR_BLOCKS = 3  # attitude, rate, LASS: analog (s) or digital (w); forward is digital
 
@@ -158,11 +202,11 @@ def command_frame(theta: float, psi: float, frame: np.ndarray, out: np.ndarray):
 
 
 @njit(cache=True, inline="always")
-def attitude_error(body: np.ndarray, command: np.ndarray):
+def attitude_error(body: np.ndarray, command: np.ndarray, r: np.ndarray):
     """Rotation vector (body axes) taking the body frame onto the command frame: the
-    autopilot's attitude errors (roll, pitch, yaw), exact for any angle."""
+    autopilot's attitude errors (roll, pitch, yaw), exact for any angle (``r`` is 3x3
+    scratch)."""
     # R = body^T command, the command frame seen from the body.
-    r = np.zeros((3, 3))
     for i in range(3):
         for j in range(3):
             r[i, j] = body[0, i] * command[0, j] + body[1, i] * command[1, j] + (
@@ -177,26 +221,27 @@ def attitude_error(body: np.ndarray, command: np.ndarray):
     return scale * vx, scale * vy, scale * vz
 
 
-@njit(cache=True)
-def evaluate_6dof(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np.ndarray,
-                  dy: np.ndarray, aux: np.ndarray, work: np.ndarray, held_pitch: float,
-                  held_yaw: float, full: bool = True):
-    """Derivative of the 6DOF state in a closed-loop phase; ``held_*`` are the gimbal
-    commands the flight computer's ZOH holds (or the analog forward filters' inputs)."""
-    frame = prob.frame
-    env = prob.env
-    six = prob.six
+@hot
+def evaluate_6dof(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propulsion,
+                  aero: Aero, mass_properties: MassProperties, loop: PitchLoop,
+                  rigid: RigidBody, frame: np.ndarray, layout: StateLayout, phase: PhaseModel,
+                  t: float, y: np.ndarray, ps: np.ndarray, dy: np.ndarray, aux: np.ndarray,
+                  work: np.ndarray, full: bool):
+    """Derivative of the 6DOF state in a closed-loop phase; ``work[W_HELD]`` holds the
+    gimbal commands of the flight computer's ZOH (or the analog forward filters' inputs)."""
     tmp = work[W_TMP]
+    held_pitch = work[W_HELD, 0]
+    held_yaw = work[W_HELD, 1]
     sl, cl, so, co, h, airspeed, has_air, pressure, density, mach, qbar = air_data(
-        prob, t, y, work)
-    phase = prob.phases[p]
-    mass, propellant, thrust = mass_and_thrust(prob, p, t, y, ign, pressure, dy)
+        earth, atmosphere, wind, frame, t, y, work)
+    mass, propellant, thrust = mass_and_thrust(propulsion, phase.stack, t, y,
+                                               layout.propellant, ps, PS_IGNITION, pressure, dy)
     n = y.shape[0]
-    for i in range(6 + prob.elements.shape[0], n):
+    for i in range(layout.pitch, n):
         dy[i] = 0.0
-    q0i = int(six[SX_Q0])
-    w0 = int(six[SX_W0])
-    act = int(six[SX_ACT0])
+    q0i = layout.quaternion
+    w0 = layout.body_rates
+    act = layout.actuator
     qa, qb, qc, qd = y[q0i], y[q0i + 1], y[q0i + 2], y[q0i + 3]
     wx, wy, wz = y[w0], y[w0 + 1], y[w0 + 2]
     body = work[W_SPARE:W_SPARE + 3]
@@ -206,48 +251,44 @@ def evaluate_6dof(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np
         axis[i] = body[i, 0]
 
     # Mass properties of the current propellant load.
-    n_mp = prob.mp_prop.shape[0]
-    x_cg = interp_clamped(propellant, prob.mp_prop, prob.mp_xcg, 0, n_mp)
-    i_yy = interp_clamped(propellant, prob.mp_prop, prob.mp_iyy, 0, n_mp)
-    i_xx = interp_clamped(propellant, prob.mp_prop, prob.mp_ixx, 0, n_mp)
-    i_zz = interp_clamped(propellant, prob.mp_prop, prob.mp_izz, 0, n_mp)
+    x_cg, i_yy, i_xx, i_zz = mass_properties_at(mass_properties, propellant)
 
     # Aerodynamics in body axes.
-    aero_set = int(phase[PH_AERO])
-    ca, cna = aero_coefficients(prob.aero, prob.aero_mach, prob.aero_ca_on, prob.aero_ca_off,
-                                prob.aero_cna, aero_set, mach, phase[PH_POWERED] > 0.0)
-    qs = qbar * prob.aero[aero_set, AE_SREF]
-    ub = np.zeros(3)  # air-relative direction in body axes
+    aero_set = phase.aero_set
+    ca, cna = aero_coefficients(aero, aero_set, mach, phase.powered)
+    sets = aero.sets
+    qs = qbar * sets[aero_set, AE_SREF]
+    ub = work[W_BODY_AIR]  # air-relative direction in body axes
     for j in range(3):
         ub[j] = body[0, j] * tmp[0] + body[1, j] * tmp[1] + body[2, j] * tmp[2]
     fa_x = -ca * qs
     # normal force C_N_alpha q S (x (x.u) - u): body components (0, -u_y, -u_z)
     fa_y = -cna * qs * ub[1] if has_air else 0.0
     fa_z = -cna * qs * ub[2] if has_air else 0.0
-    x_cp = center_of_pressure(prob.aero, prob.aero_mach, prob.aero_xcp, aero_set, mach)
+    x_cp = center_of_pressure(aero, aero_set, mach)
     l_alpha = x_cg - x_cp
     # moment of the normal force at l_alpha ahead of the cg: (l, 0, 0) x (0, fy, fz)
     m_x = 0.0
     m_y = -l_alpha * fa_z
     m_z = l_alpha * fa_y
     if has_air:
-        span = prob.aero[aero_set, AE_SPAN]
-        chord = prob.aero[aero_set, AE_LREF]
+        span = sets[aero_set, AE_SPAN]
+        chord = sets[aero_set, AE_LREF]
         damp = qs / (2.0 * airspeed)
-        m_x += damp * span * span * prob.aero[aero_set, AE_CLP] * wx
-        m_y += damp * chord * chord * prob.aero[aero_set, AE_CMQ] * wy
-        m_z += damp * span * span * prob.aero[aero_set, AE_CNR] * wz
+        m_x += damp * span * span * sets[aero_set, AE_CLP] * wx
+        m_y += damp * chord * chord * sets[aero_set, AE_CMQ] * wy
+        m_z += damp * span * span * sets[aero_set, AE_CNR] * wz
 
     # Thrust through the gimbal.
-    ideal = six[SX_IDEAL] > 0.0
-    limit = prob.rot[RO_GIMBAL_LIMIT]
+    ideal = rigid.ideal_actuator
+    limit = loop.gimbal_limit_rad
     if ideal:
         d_p = min(limit, max(-limit, held_pitch))
         d_y = min(limit, max(-limit, held_yaw))
     else:
         d_p = y[act]
         d_y = y[act + 2]
-    l_c = prob.rot[RO_X_GIMBAL] - x_cg
+    l_c = loop.gimbal_from_nose_m - x_cg
     ft_x = thrust * np.cos(d_p) * np.cos(d_y)
     ft_y = -thrust * np.cos(d_p) * np.sin(d_y)
     ft_z = thrust * np.sin(d_p)
@@ -257,15 +298,17 @@ def evaluate_6dof(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np
     # Attitude errors against the commanded attitude.
     e_roll = e_pitch = e_yaw = 0.0
     theta_cmd = 0.0
-    if six[SX_COMMAND] > 0.0:
-        n_cmd = prob.cmd_time.shape[0]
-        theta_cmd = interp_clamped(t, prob.cmd_time, prob.cmd_pitch, 0, n_cmd)
-        psi_cmd = interp_clamped(t, prob.cmd_time, prob.cmd_yaw, 0, n_cmd)
-        cframe = work[W_SPARE + 3:W_SPARE + 6]  # rows 14-16 (WORK_ROWS is 17)
+    if rigid.has_command:
+        history = rigid.command
+        n_cmd = history.shape[1]
+        theta_cmd = interp_table(t, history, CMD_PITCH, 0, n_cmd)
+        psi_cmd = interp_table(t, history, CMD_YAW, 0, n_cmd)
+        cframe = work[W_SPARE + 3:W_SPARE + 6]  # rows 14-16
         command_frame(theta_cmd, psi_cmd, frame, cframe)
-        e_roll, e_pitch, e_yaw = attitude_error(body, cframe)
-    if six[SX_AUTOPILOT] > 0.0:
-        m_x += i_xx * (six[SX_ROLL_KP] * e_roll - six[SX_ROLL_KD] * wx)
+        e_roll, e_pitch, e_yaw = attitude_error(body, cframe,
+                                                work[W_RELATIVE:W_RELATIVE + 3])
+    if rigid.autopilot:
+        m_x += i_xx * (rigid.roll_kp * e_roll - rigid.roll_kd * wx)
 
     # Rotational dynamics (diagonal inertia, moments about the moving cg).
     dwx = (m_x - (i_zz - i_yy) * wy * wz) / i_xx
@@ -284,22 +327,22 @@ def evaluate_6dof(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np
     fy = ft_y + fa_y
     fz = ft_z + fa_z
     gravity = work[W_GRAVITY]
-    gravity_eci(y, env[ENV_MU], env[ENV_J2], env[ENV_J2_RADIUS], int(env[ENV_GRAVITY]), gravity)
+    gravity_of(earth, y, gravity)
     for i in range(3):
         dy[i] = y[3 + i]
         dy[3 + i] = (body[i, 0] * fx + body[i, 1] * fy + body[i, 2] * fz) / mass + gravity[i]
 
     # Accelerometer l_s ahead of the cg: specific force + w' x r + w x (w x r), r = (l_s,0,0)
-    l_s = x_cg - prob.rot[RO_X_SENSOR]
+    l_s = x_cg - loop.sensor_from_nose_m
     acc_y = fy / mass + dwz * l_s + wx * wy * l_s
     acc_z = fz / mass - dwy * l_s + wx * wz * l_s
     acc_pitch = -acc_z  # positive for the lift of a positive angle of attack
     acc_yaw = acc_y
 
     # Actuator and analog filters.
-    if six[SX_AUTOPILOT] > 0.0:
-        wn = six[SX_WN]
-        zeta = six[SX_ZETA]
+    if rigid.autopilot:
+        wn = rigid.natural_frequency_rad_s
+        zeta = rigid.damping
         if not ideal:
             dy[act] = y[act + 1]
             dy[act + 1] = wn * wn * (min(limit, max(-limit, held_pitch)) - y[act]) - (
@@ -307,9 +350,9 @@ def evaluate_6dof(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np
             dy[act + 2] = y[act + 3]
             dy[act + 3] = wn * wn * (min(limit, max(-limit, held_yaw)) - y[act + 2]) - (
                 2.0 * zeta * wn * y[act + 3])
-        n_cont = int(six[SX_NCONT])
-        table = prob.blk_table
-        flat = prob.blk_flat
+        n_cont = rigid.filters_per_channel
+        table = rigid.blocks
+        flat = rigid.matrices
         for channel in range(2):
             inputs_att = e_pitch if channel == 0 else e_yaw
             inputs_rate = wy if channel == 0 else wz
@@ -345,12 +388,12 @@ def evaluate_6dof(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np
     aux[AX_N_ALPHA_PER_MASS] = cna * qs / mass
     aux[AX_L_ALPHA] = l_alpha
     aux[AX_L_C] = l_c
-    if six[SX_COMMAND] == 0.0:
+    if not rigid.has_command:
         theta_body, _ = angles_from_axis(axis, frame, ps[PS_PSI])
         aux[AX_PITCH_COMMAND] = theta_body
 
 
-@njit(cache=True)
+@hot
 def sensor_signals(aux: np.ndarray, channel: int):
     """(attitude error, body rate, accelerometer) of a channel from a full evaluation."""
     if channel == 0:
@@ -358,23 +401,23 @@ def sensor_signals(aux: np.ndarray, channel: int):
     return aux[AX_ERR_YAW], aux[AX_YAW_RATE], aux[AX_ACC_YAW]
 
 
-@njit(cache=True)
-def autopilot_sample(prob, t: float, y: np.ndarray, aux: np.ndarray, dstate: np.ndarray):
+@hot
+def autopilot_sample(rigid: RigidBody, loop: PitchLoop, t: float, y: np.ndarray,
+                     aux: np.ndarray, dstate: np.ndarray, scratch: np.ndarray):
     """One flight-computer cycle at sample time ``t``: sample the sensors (analog filter
     outputs), run the digital blocks, push the gimbal command through the delay line and
-    return the commands the ZOH holds from now (pitch, yaw)."""
-    six = prob.six
-    table = prob.blk_table
-    flat = prob.blk_flat
-    n_cont = int(six[SX_NCONT])
-    n_disc = int(six[SX_NDISC])
-    delay = int(six[SX_DELAY])
+    return the commands the ZOH holds from now (pitch, yaw); ``scratch`` has 16 values."""
+    table = rigid.blocks
+    flat = rigid.matrices
+    n_cont = rigid.filters_per_channel
+    n_disc = rigid.discrete_per_channel
+    delay = rigid.delay_samples
     # The schedule's coefficients g_i(t) (LASS window included); the blocks apply their
     # whole H_i (a block with no DC gain, a washout, still acts).
-    g1, g2, g3, g4 = scheduled_coefficients(prob, t)
-    scratch = np.zeros(16)
-    held = np.zeros(2)
-    outputs = np.zeros(N_SENSOR_BLOCKS)
+    g1, g2, g3, g4 = scheduled_coefficients(loop, t)
+    held_pitch = 0.0
+    held_yaw = 0.0
+    outputs = scratch[12:12 + N_SENSOR_BLOCKS]
     line0 = DS_HEADER + 2 * n_disc
     for channel in range(2):
         signals = sensor_signals(aux, channel)
@@ -393,5 +436,8 @@ def autopilot_sample(prob, t: float, y: np.ndarray, aux: np.ndarray, dstate: np.
         for i in range(delay, 0, -1):
             dstate[line + i] = dstate[line + i - 1]
         dstate[line] = command
-        held[channel] = dstate[line + delay]
-    return held[0], held[1]
+        if channel == 0:
+            held_pitch = dstate[line + delay]
+        else:
+            held_yaw = dstate[line + delay]
+    return held_pitch, held_yaw

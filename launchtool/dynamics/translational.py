@@ -1,7 +1,7 @@
 """Point-mass translational equations of motion in ECI (compiled).
 
-State ``y = [r_eci (3), v_eci (3), propellant remaining of each element (E), theta, theta_dot]``
-(the last two are the enhanced 3DOF's pitch attitude and rate, inert otherwise)::
+State (see :class:`launchtool.dynamics.state.StateLayout`): ``r_eci``, ``v_eci``, the
+propellant remaining of each element, then the enhanced 3DOF's pitch attitude and rate::
 
     r' = v
     v' = (T b + F_axial + F_normal) / m + g(r)
@@ -11,26 +11,20 @@ with ``b`` the commanded body axis (instantaneous rotation, the plain 3DOF), the
 ``-C_A q S b``, the normal force ``C_N_alpha q S (b (b.u) - u)`` (``u`` the air-relative
 velocity direction; its magnitude is ``C_N_alpha sin(alpha) q S``), and the air-relative
 velocity ``v - omega x r - wind``.
+
+Each kernel takes the records it reads (environment, vehicle, guidance), never the whole
+problem: a record's arrays are reference-counted at every call that binds it, so the hot
+path binds few arrays.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from launchtool.environment.atmosphere import atmosphere_properties
-from launchtool.environment.earth import geodetic_trig, gravity_eci, ned_basis_from_trig
-from launchtool.environment.wind import wind_north_east
-from launchtool.guidance.enhanced import MIN_LOOP_DENOMINATOR, pitch_loop, scheduled_gains
-from launchtool.guidance.steering import (
-    axis_from_angles,
-    commanded_axis,
-    pitch_in_plane,
-    plane_angles,
-)
-from launchtool.numerics import interp_clamped, wrap_pi
-from launchtool.simulation.layout import (
-    AE_SREF,
+from launchtool.dynamics.channels import (
     AX_AIRSPEED,
     AX_ALPHA,
     AX_ALPHA_TOTAL,
@@ -63,36 +57,55 @@ from launchtool.simulation.layout import (
     AX_VEL_EAST,
     AX_VEL_NORTH,
     AX_YAW,
-    ENV_A,
-    ENV_ATM_TEMPERATURE,
-    ENV_ATMOSPHERE,
-    ENV_F,
-    ENV_GRAVITY,
-    ENV_J2,
-    ENV_J2_RADIUS,
-    ENV_MU,
-    ENV_OMEGA,
-    ENV_RHO0,
-    ENV_SCALE_HEIGHT,
-    MODEL_ENHANCED,
-    PH_AERO,
-    PH_CLOSED_LOOP,
-    PH_POWERED,
+)
+from launchtool.dynamics.state import (
     PS_ALPHA0,
     PS_BETA0,
+    PS_IGNITION,
     PS_LENGTH,
     PS_PSI,
     PS_T_START,
     PS_THETA,
-    RO_GIMBAL_LIMIT,
-    RO_MODEL,
-    RO_MU_ALPHA_IN_LOOP,
-    RO_SIDE_FORCE,
-    RO_X_GIMBAL,
-    RO_X_SENSOR,
+    StateLayout,
 )
-from launchtool.vehicle.aerodynamics import aero_coefficients, center_of_pressure
-from launchtool.vehicle.propulsion import element_thrust_and_flow
+from launchtool.environment.atmosphere import Atmosphere, air_at
+from launchtool.environment.earth import (
+    Earth,
+    geodetic_trig,
+    gravity_of,
+    ned_basis_from_trig,
+)
+from launchtool.environment.wind import Wind, wind_north_east
+from launchtool.guidance.enhanced import (
+    MIN_LOOP_DENOMINATOR,
+    PitchLoop,
+    pitch_loop,
+    scheduled_gains,
+)
+from launchtool.guidance.steering import (
+    SteeringLaw,
+    axis_from_angles,
+    commanded_axis,
+    pitch_in_plane,
+    plane_angles,
+)
+from launchtool.numerics import copy_into, hot, wrap_pi
+from launchtool.vehicle.aerodynamics import AE_SREF, Aero, aero_coefficients, center_of_pressure
+from launchtool.vehicle.mass_properties import MassProperties, cg_and_pitch_inertia
+from launchtool.vehicle.propulsion import PhaseStack, Propulsion, mass_and_thrust
+
+
+class PhaseModel(NamedTuple):
+    """What the equations of motion need of the phase being flown, as scalars (a record of
+    scalars costs nothing to pass; its arrays would be reference-counted at every call)."""
+
+    index: int
+    aero_set: int
+    powered: bool  # power-on axial coefficients
+    closed_loop: bool  # flown with the rotational model (enhanced 3DOF; 6DOF)
+    law: SteeringLaw
+    stack: PhaseStack  # which elements burn and ride along
+
 
 # Rows of the scratch array ``work`` (avoids allocating in the hot loop)
 W_ECEF = 0
@@ -107,7 +120,10 @@ W_TMP = 8
 W_COMMAND = 9
 W_NORMAL = 10
 W_SPARE = 11  # the 6DOF's two 3x3 frames (body, command) take rows 11-16
-WORK_ROWS = 17
+W_HELD = 17  # the 6DOF's gimbal commands held by the zero-order hold (pitch, yaw)
+W_BODY_AIR = 18  # the 6DOF: air-relative direction in body axes
+W_RELATIVE = 19  # the 6DOF: command frame seen from the body (rows 19-21)
+WORK_ROWS = 22
 
 
 @njit(cache=True)
@@ -119,16 +135,15 @@ def _rotate_to_eci(vec_ecef: np.ndarray, c: float, s: float, out: np.ndarray):
 
 
 @njit(cache=True, inline="always")
-def air_data(prob, t: float, y: np.ndarray, work: np.ndarray):
+def air_data(earth: Earth, atmosphere: Atmosphere, wind: Wind, frame: np.ndarray, t: float,
+             y: np.ndarray, work: np.ndarray):
     """Geodetic position, local NED axes (ECI, in ``work``), Earth- and air-relative velocity
     (``work``; the air-relative direction in ``work[W_TMP]``) and the atmosphere.
 
     Returns ``(sin_lat, cos_lat, sin_lon, cos_lon, altitude, airspeed, has_airspeed,
     pressure, density, mach, dynamic_pressure)``.
     """
-    env = prob.env
-    frame = prob.frame
-    omega = env[ENV_OMEGA]
+    omega = earth.rotation_rate_rad_s
     angle = omega * t
     c = np.cos(angle)
     s = np.sin(angle)
@@ -137,17 +152,18 @@ def air_data(prob, t: float, y: np.ndarray, work: np.ndarray):
     ecef[0] = c * y[0] + s * y[1]
     ecef[1] = -s * y[0] + c * y[1]
     ecef[2] = y[2]
-    sl, cl, so, co, h = geodetic_trig(ecef[0], ecef[1], ecef[2], env[ENV_A], env[ENV_F])
+    sl, cl, so, co, h = geodetic_trig(ecef[0], ecef[1], ecef[2], earth.radius_m,
+                                     earth.flattening)
     north = work[W_NORTH]
     east = work[W_EAST]
     down = work[W_DOWN]
     tmp = work[W_TMP]
     ned_basis_from_trig(sl, cl, so, co, north, east, down)
-    tmp[:] = north
+    copy_into(tmp, north)
     _rotate_to_eci(tmp, c, s, north)
-    tmp[:] = east
+    copy_into(tmp, east)
     _rotate_to_eci(tmp, c, s, east)
-    tmp[:] = down
+    copy_into(tmp, down)
     _rotate_to_eci(tmp, c, s, down)
 
     # Earth-relative and air-relative velocity.
@@ -155,7 +171,7 @@ def air_data(prob, t: float, y: np.ndarray, work: np.ndarray):
     v_rel[0] = y[3] + omega * y[1]
     v_rel[1] = y[4] - omega * y[0]
     v_rel[2] = y[5]
-    wind_n, wind_e = wind_north_east(h, prob.wind_alt, prob.wind_north, prob.wind_east)
+    wind_n, wind_e = wind_north_east(wind, h)
     v_air = work[W_VAIR]
     for i in range(3):
         v_air[i] = v_rel[i] - wind_n * north[i] - wind_e * east[i]
@@ -167,36 +183,10 @@ def air_data(prob, t: float, y: np.ndarray, work: np.ndarray):
     else:
         tmp[0], tmp[1], tmp[2] = frame[0, 0], frame[0, 1], frame[0, 2]
 
-    _, pressure, density, sound = atmosphere_properties(
-        int(env[ENV_ATMOSPHERE]), h, env[ENV_RHO0], env[ENV_SCALE_HEIGHT],
-        env[ENV_ATM_TEMPERATURE],
-    )
+    _, pressure, density, sound = air_at(atmosphere, h)
     mach = airspeed / sound if sound > 0.0 else 0.0
     qbar = 0.5 * density * airspeed * airspeed
     return sl, cl, so, co, h, airspeed, has_air, pressure, density, mach, qbar
-
-
-@njit(cache=True, inline="always")
-def mass_and_thrust(prob, p: int, t: float, y: np.ndarray, ign: np.ndarray, pressure: float,
-                    dy: np.ndarray):
-    """Mass, propellant on board and delivered thrust in phase ``p``; writes the propellant
-    flows into ``dy``. Returns ``(mass, propellant, thrust)``."""
-    mass = prob.phase_mass[p]
-    propellant = 0.0
-    thrust = 0.0
-    for e in range(prob.elements.shape[0]):
-        dy[6 + e] = 0.0
-        if prob.attached[p, e]:
-            mass += y[6 + e]
-            propellant += y[6 + e]
-            if prob.burning[p, e]:
-                f_e, mdot_e = element_thrust_and_flow(
-                    prob.elements, prob.tab_time, prob.tab_thrust, prob.tab_mdot, e,
-                    t - ign[e], pressure,
-                )
-                thrust += f_e
-                dy[6 + e] = -mdot_e
-    return mass, propellant, thrust
 
 
 @njit(cache=True, inline="always")
@@ -251,39 +241,35 @@ def common_aux(y: np.ndarray, work: np.ndarray, axis: np.ndarray, frame: np.ndar
     aux[AX_BETA] = beta
 
 
-@njit(cache=True)
-def evaluate(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np.ndarray,
-             dy: np.ndarray, aux: np.ndarray, work: np.ndarray, full: bool = True):
-    """State derivative ``dy`` and derived quantities ``aux`` at time ``t`` in phase ``p``
-    (plain and enhanced 3DOF).
+@hot
+def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propulsion,
+             aero: Aero, mass_properties: MassProperties, loop: PitchLoop, frame: np.ndarray,
+             steer_table: np.ndarray, layout: StateLayout, enhanced: bool, phase: PhaseModel,
+             t: float, y: np.ndarray, ps: np.ndarray, dy: np.ndarray, aux: np.ndarray,
+             work: np.ndarray, full: bool):
+    """State derivative ``dy`` and derived quantities ``aux`` at time ``t`` (plain and
+    enhanced 3DOF; ``enhanced`` flies the phase's closed loop when it has one).
 
     With ``full`` false only ``dy`` is computed (the inner RK4 stages need no more).
     """
-    frame = prob.frame
-    env = prob.env
     tmp = work[W_TMP]
     sl, cl, so, co, h, airspeed, has_air, pressure, density, mach, qbar = air_data(
-        prob, t, y, work)
-    phase = prob.phases[p]
-    mass, propellant, thrust = mass_and_thrust(prob, p, t, y, ign, pressure, dy)
-    n_elements = prob.elements.shape[0]
+        earth, atmosphere, wind, frame, t, y, work)
+    mass, propellant, thrust = mass_and_thrust(propulsion, phase.stack, t, y,
+                                               layout.propellant, ps, PS_IGNITION, pressure, dy)
 
     # Steering: the command, and the body axis (the command itself in the plain 3DOF).
-    i_theta = 6 + n_elements
+    i_theta = layout.pitch
     command = work[W_COMMAND]
     theta_cmd = commanded_axis(
-        phase, t - ps[PS_T_START], ps[PS_LENGTH], ps[PS_THETA], ps[PS_PSI], ps[PS_ALPHA0],
-        ps[PS_BETA0], tmp, has_air, frame, prob.steer_time, prob.steer_pitch, prob.steer_yaw,
-        command,
+        phase.law, t - ps[PS_T_START], ps[PS_LENGTH], ps[PS_THETA], ps[PS_PSI], ps[PS_ALPHA0],
+        ps[PS_BETA0], tmp, has_air, frame, steer_table, command,
     )
-    aero_set = int(phase[PH_AERO])
-    ca, cna = aero_coefficients(
-        prob.aero, prob.aero_mach, prob.aero_ca_on, prob.aero_ca_off, prob.aero_cna,
-        aero_set, mach, phase[PH_POWERED] > 0.0,
-    )
-    qs = qbar * prob.aero[aero_set, AE_SREF]
+    aero_set = phase.aero_set
+    ca, cna = aero_coefficients(aero, aero_set, mach, phase.powered)
+    qs = qbar * aero.sets[aero_set, AE_SREF]
     axis = work[W_AXIS]
-    closed = prob.rot[RO_MODEL] == MODEL_ENHANCED and phase[PH_CLOSED_LOOP] > 0.0
+    closed = enhanced and phase.closed_loop
     delta = 0.0
     sensed = 0.0
     mu_alpha = 0.0
@@ -305,28 +291,26 @@ def evaluate(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np.ndar
         alpha = 0.0
         if has_air:
             alpha = theta - pitch_in_plane(tmp, frame, psi_cmd)
-        n_mp = prob.mp_prop.shape[0]
-        x_cg = interp_clamped(propellant, prob.mp_prop, prob.mp_xcg, 0, n_mp)
-        inertia = interp_clamped(propellant, prob.mp_prop, prob.mp_iyy, 0, n_mp)
-        x_cp = center_of_pressure(prob.aero, prob.aero_mach, prob.aero_xcp, aero_set, mach)
+        x_cg, inertia = cg_and_pitch_inertia(mass_properties, propellant)
+        x_cp = center_of_pressure(aero, aero_set, mach)
         n_alpha = qs * cna
         n_alpha_per_mass = n_alpha / mass
         l_alpha = x_cg - x_cp
-        l_c = prob.rot[RO_X_GIMBAL] - x_cg
+        l_c = loop.gimbal_from_nose_m - x_cg
         mu_alpha = n_alpha * l_alpha / inertia
         mu_c = thrust * l_c / inertia
-        mu_alpha_loop = mu_alpha if prob.rot[RO_MU_ALPHA_IN_LOOP] > 0.0 else 0.0
-        k1, k2, k3, k4 = scheduled_gains(prob, t)
+        mu_alpha_loop = mu_alpha if loop.mu_alpha_in_loop else 0.0
+        k1, k2, k3, k4 = scheduled_gains(loop, t)
         delta, theta_ddot, sensed, denominator = pitch_loop(
             theta_cmd - theta, theta_dot, alpha, mu_alpha_loop, mu_c, n_alpha_per_mass,
-            thrust / mass, x_cg - prob.rot[RO_X_SENSOR], k1, k2, k3, k4,
-            prob.rot[RO_GIMBAL_LIMIT],
+            thrust / mass, x_cg - loop.sensor_from_nose_m, k1, k2, k3, k4,
+            loop.gimbal_limit_rad,
         )
         if denominator <= MIN_LOOP_DENOMINATOR:
             theta_ddot = np.nan  # ill-posed LASS loop: the run reports diverged
         dy[i_theta] = theta_dot
         dy[i_theta + 1] = theta_ddot
-        if prob.rot[RO_SIDE_FORCE] > 0.0:
+        if loop.thrust_side_force:
             # A nose-up deflection pushes the tail down: the side force is -T sin(delta)
             # along the up-normal, and the axial thrust T cos(delta).
             axis_from_angles(theta + 0.5 * np.pi, psi_cmd, frame, normal_up)
@@ -341,7 +325,7 @@ def evaluate(prob, p: int, t: float, y: np.ndarray, ps: np.ndarray, ign: np.ndar
     cos_alpha = axis[0] * tmp[0] + axis[1] * tmp[1] + axis[2] * tmp[2]
     cos_alpha = min(1.0, max(-1.0, cos_alpha))
     gravity = work[W_GRAVITY]
-    gravity_eci(y, env[ENV_MU], env[ENV_J2], env[ENV_J2_RADIUS], int(env[ENV_GRAVITY]), gravity)
+    gravity_of(earth, y, gravity)
     if not closed:
         thrust_axial = thrust
     along = (thrust_axial - ca * qs) / mass

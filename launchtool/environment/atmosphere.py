@@ -32,6 +32,7 @@ U.S. Standard Atmosphere 1976 (NOAA-S/T 76-1562 / NASA-TM-X-74335), "the documen
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -442,3 +443,33 @@ def atmosphere_properties(
     if kind == ATMOSPHERE_NONE:
         return temperature_K, 0.0, 0.0, math.sqrt(GAMMA * R_STAR * temperature_K / M0)
     raise ValueError("atmosphere_properties: unknown atmosphere kind")
+
+
+# --------------------------------------------------------------------------------------------
+# The record the equations of motion read.
+# --------------------------------------------------------------------------------------------
+ATMOSPHERE_CODES = {"none": ATMOSPHERE_NONE, "us76": ATMOSPHERE_US76,
+                    "exponential": ATMOSPHERE_EXPONENTIAL}
+
+
+class Atmosphere(NamedTuple):
+    """The mission's atmosphere: model code and the exponential model's constants."""
+
+    model: int  # ATMOSPHERE_*
+    density0_kg_m3: float
+    scale_height_m: float
+    temperature_K: float
+
+
+def compile_atmosphere(model: str, density0_kg_m3: float, scale_height_m: float,
+                       temperature_K: float) -> Atmosphere:
+    """Record of an atmosphere by model name (``us76``, ``exponential`` or ``none``)."""
+    return Atmosphere(ATMOSPHERE_CODES[model], float(density0_kg_m3), float(scale_height_m),
+                      float(temperature_K))
+
+
+@numba.njit(cache=True, inline="always")
+def air_at(atmosphere: Atmosphere, altitude_m: float) -> tuple[float, float, float, float]:
+    """:func:`atmosphere_properties` of the mission's atmosphere at a geometric altitude."""
+    return atmosphere_properties(atmosphere.model, altitude_m, atmosphere.density0_kg_m3,
+                                 atmosphere.scale_height_m, atmosphere.temperature_K)

@@ -7,6 +7,8 @@ axis at the rotation rate. Geodetic coordinates are over an ellipsoid of semi-ma
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -122,3 +124,29 @@ def ned_basis_from_trig(sl: float, cl: float, so: float, co: float, north: np.nd
     north[0], north[1], north[2] = -sl * co, -sl * so, cl
     east[0], east[1], east[2] = -so, co, 0.0
     down[0], down[1], down[2] = -cl * co, -cl * so, -sl
+
+
+class Earth(NamedTuple):
+    """The mission's Earth: gravity, the geodetic surface and the rotation rate."""
+
+    mu_m3_s2: float
+    j2: float
+    j2_radius_m: float  # J2 is normalised to the equatorial radius
+    radius_m: float  # semi-major axis of the geodetic surface (sphere radius when f = 0)
+    flattening: float
+    rotation_rate_rad_s: float  # 0 when rotation is switched off
+    gravity_model: int  # GRAVITY_*
+
+
+def compile_earth(mu_m3_s2: float, j2: float, j2_radius_m: float, radius_m: float,
+                  flattening: float, rotation_rate_rad_s: float, j2_gravity: bool) -> Earth:
+    """Record of an Earth model."""
+    return Earth(float(mu_m3_s2), float(j2), float(j2_radius_m), float(radius_m),
+                 float(flattening), float(rotation_rate_rad_s),
+                 GRAVITY_J2 if j2_gravity else GRAVITY_POINT_MASS)
+
+
+@njit(cache=True, inline="always")
+def gravity_of(earth: Earth, r: np.ndarray, out: np.ndarray):
+    """:func:`gravity_eci` of the mission's Earth."""
+    gravity_eci(r, earth.mu_m3_s2, earth.j2, earth.j2_radius_m, earth.gravity_model, out)

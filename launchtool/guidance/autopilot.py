@@ -14,12 +14,11 @@ forward s-block sits after the ZOH); w-plane blocks are digital, the bilinear ma
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
-from scipy import signal
-
-from launchtool.config.vehicle import Autopilot, TransferFunction
 
 BLOCK_KIND_S = 0
 BLOCK_KIND_W = 1
@@ -35,14 +34,20 @@ BK_STATE = 4  # offset of the channel-0 states (continuous: in y; discrete: in d
 BK_SIZE = 5
 
 
-def _descending(coefficients: list[float]) -> list[float]:
-    return list(reversed(coefficients))
+class Block(NamedTuple):
+    """A transfer function as the vehicle file gives it: ascending powers of s (or w)."""
+
+    numerator: Sequence[float]
+    denominator: Sequence[float]
+    domain: str  # "s" (analog) or "w" (digital, bilinear in the sample period)
 
 
-def block_state_space(block: TransferFunction, sample_period_s: float):
+def block_state_space(block: Block, sample_period_s: float):
     """(A, B, C, D) of a block: continuous for s-plane, discrete for w-plane."""
-    num = _descending(block.numerator)
-    den = _descending(block.denominator)
+    from scipy import signal  # only where an autopilot is compiled: 0.4 s of import
+
+    num = list(reversed(block.numerator))
+    den = list(reversed(block.denominator))
     if block.domain == "w":
         num, den = signal.bilinear(num, den, fs=1.0 / sample_period_s)
     a, b, c, d = signal.tf2ss(num, den)
@@ -50,20 +55,17 @@ def block_state_space(block: TransferFunction, sample_period_s: float):
             float(np.asarray(d).reshape(-1)[0]))
 
 
-def compile_blocks(autopilot: Autopilot, continuous_offset: int):
-    """Flat block tables. Continuous block states go into the ODE state from
-    ``continuous_offset`` (per channel, block after block); discrete ones into the
-    autopilot's discrete-state vector after its fixed header."""
-    period = 1.0 / autopilot.sample_rate_hz
-    blocks = (autopilot.attitude_block, autopilot.rate_block, autopilot.lass_block,
-              autopilot.forward_block)
+def compile_blocks(blocks: Sequence[Block], sample_period_s: float, continuous_offset: int):
+    """Flat block tables of the attitude, rate, LASS and forward blocks. Continuous block
+    states go into the ODE state from ``continuous_offset`` (per channel, block after
+    block); discrete ones into the autopilot's discrete-state vector after its header."""
     table = np.zeros((N_BLOCKS, BK_SIZE), dtype=np.int64)
     flat: list[float] = []
     continuous = 0
     discrete = 0
     orders = []
     for i, block in enumerate(blocks):
-        a, b, c, d = block_state_space(block, period)
+        a, b, c, d = block_state_space(block, sample_period_s)
         n = a.shape[0] if len(block.denominator) > 1 else 0  # a pure gain has no state
         orders.append(n)
         table[i, BK_KIND] = BLOCK_KIND_W if block.domain == "w" else BLOCK_KIND_S
@@ -92,9 +94,9 @@ DS_HELD_YAW = 2
 DS_HEADER = 3
 
 
-def delay_samples(autopilot: Autopilot) -> int:
+def delay_samples(computational_delay_s: float, sample_rate_hz: float) -> int:
     """The computational delay as whole samples (rounded up: the output waits for a tick)."""
-    return int(math.ceil(autopilot.computational_delay_s * autopilot.sample_rate_hz - 1e-9))
+    return int(math.ceil(computational_delay_s * sample_rate_hz - 1e-9))
 
 
 @njit(cache=True, inline="always")

@@ -12,21 +12,60 @@ docs/enhanced_3dof.md for the derivation and sign conventions.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
+import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_clamped
-from launchtool.simulation.layout import (
-    RO_H1,
-    RO_H2,
-    RO_H3,
-    RO_H4,
-    RO_LASS_CLOSE,
-    RO_LASS_ENABLED,
-    RO_LASS_OPEN,
-    RO_LASS_RAMP,
-)
+from launchtool.numerics import interp_table
 
 MIN_LOOP_DENOMINATOR = 0.05  # 1 + K4 K3 dA/d(delta) below this: the LASS loop is ill-posed
+
+# Rows of PitchLoop.schedule: breakpoint time (s), then the coefficients g1..g4
+GS_TIME = 0
+GS_ATTITUDE = 1
+GS_RATE = 2
+GS_LASS = 3
+GS_FORWARD = 4
+
+
+class PitchLoop(NamedTuple):
+    """The autopilot as the rotational models see it: geometry, gains and their schedule."""
+
+    mu_alpha_in_loop: bool  # keep the airframe's mu_alpha alpha term inside the loop
+    lass_enabled: bool
+    thrust_side_force: bool  # enhanced 3DOF: apply the gimbal's T sin(delta) side force
+    gimbal_limit_rad: float
+    sensor_from_nose_m: float  # the LASS accelerometer
+    gimbal_from_nose_m: float
+    lass_close_s: float
+    lass_open_s: float
+    lass_ramp_s: float
+    h1: float  # Bode gains H_i(0) of the attitude, rate, LASS and forward blocks
+    h2: float
+    h3: float
+    h4: float
+    schedule: np.ndarray  # (5, n)
+
+
+def compile_pitch_loop(mu_alpha_in_loop: bool, lass_enabled: bool, thrust_side_force: bool,
+                       gimbal_limit_rad: float, sensor_from_nose_m: float,
+                       gimbal_from_nose_m: float, lass_window_s: tuple[float, float, float],
+                       bode_gains: tuple[float, float, float, float],
+                       schedule: np.ndarray) -> PitchLoop:
+    """The record; ``lass_window_s`` is (close, open, ramp), ``schedule`` its five rows."""
+    close, open_, ramp = (float(v) for v in lass_window_s)
+    h1, h2, h3, h4 = (float(v) for v in bode_gains)
+    return PitchLoop(bool(mu_alpha_in_loop), bool(lass_enabled), bool(thrust_side_force),
+                     float(gimbal_limit_rad), float(sensor_from_nose_m),
+                     float(gimbal_from_nose_m), close, open_, ramp, h1, h2, h3, h4,
+                     np.ascontiguousarray(schedule, dtype=np.float64))
+
+
+def no_pitch_loop() -> PitchLoop:
+    """Stand-in for the plain 3DOF (never read)."""
+    return compile_pitch_loop(False, False, False, 0.0, 0.0, 0.0, (0.0, 1.0, 0.0),
+                              (0.0, 0.0, 0.0, 0.0), np.zeros((5, 1)))
 
 
 @njit(cache=True, inline="always")
@@ -40,26 +79,25 @@ def lass_factor(t: float, close_s: float, open_s: float, ramp_s: float) -> float
 
 
 @njit(cache=True, inline="always")
-def scheduled_coefficients(prob, t: float):
+def scheduled_coefficients(loop: PitchLoop, t: float):
     """Gain coefficients g1..g4 of the schedule at flight time ``t`` (LASS window and the
     LASS switch applied to g3)."""
-    rot = prob.rot
-    n = prob.gs_time.shape[0]
-    g1 = interp_clamped(t, prob.gs_time, prob.gs_att, 0, n)
-    g2 = interp_clamped(t, prob.gs_time, prob.gs_rate, 0, n)
-    g3 = interp_clamped(t, prob.gs_time, prob.gs_lass, 0, n)
-    g3 *= rot[RO_LASS_ENABLED] * lass_factor(t, rot[RO_LASS_CLOSE], rot[RO_LASS_OPEN],
-                                             rot[RO_LASS_RAMP])
-    g4 = interp_clamped(t, prob.gs_time, prob.gs_fwd, 0, n)
+    table = loop.schedule
+    n = table.shape[1]
+    g1 = interp_table(t, table, GS_ATTITUDE, 0, n)
+    g2 = interp_table(t, table, GS_RATE, 0, n)
+    g3 = interp_table(t, table, GS_LASS, 0, n)
+    g3 *= (1.0 if loop.lass_enabled else 0.0) * lass_factor(
+        t, loop.lass_close_s, loop.lass_open_s, loop.lass_ramp_s)
+    g4 = interp_table(t, table, GS_FORWARD, 0, n)
     return g1, g2, g3, g4
 
 
 @njit(cache=True, inline="always")
-def scheduled_gains(prob, t: float):
+def scheduled_gains(loop: PitchLoop, t: float):
     """Bode gains K1 (rad/rad), K2 (s), K3 (rad per m/s^2), K4 at flight time ``t``."""
-    rot = prob.rot
-    g1, g2, g3, g4 = scheduled_coefficients(prob, t)
-    return g1 * rot[RO_H1], g2 * rot[RO_H2], g3 * rot[RO_H3], g4 * rot[RO_H4]
+    g1, g2, g3, g4 = scheduled_coefficients(loop, t)
+    return g1 * loop.h1, g2 * loop.h2, g3 * loop.h3, g4 * loop.h4
 
 
 @njit(cache=True, inline="always")

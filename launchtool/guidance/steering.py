@@ -10,23 +10,115 @@ continuous across phase boundaries.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_clamped
-from launchtool.simulation.layout import (
-    LAW_ALPHA_RAMP,
-    LAW_ATTITUDE_TABLE,
-    LAW_LINEAR_TANGENT,
-    LAW_PITCH_OVER,
-    LAW_PITCH_RATE,
-    LAW_ZERO_ALPHA,
-    PH_LAW,
-    PH_P0,
-    PH_P1,
-    PH_P2,
-    PH_P3,
-)
+from launchtool.numerics import interp_table
+
+LAW_HOLD = 0
+LAW_PITCH_OVER = 1
+LAW_ALPHA_RAMP = 2
+LAW_ZERO_ALPHA = 3
+LAW_PITCH_RATE = 4
+LAW_LINEAR_TANGENT = 5
+LAW_ATTITUDE_TABLE = 6
+LAW_CODES = {
+    "hold": LAW_HOLD,
+    "pitch_over": LAW_PITCH_OVER,
+    "alpha_ramp": LAW_ALPHA_RAMP,
+    "zero_alpha": LAW_ZERO_ALPHA,
+    "pitch_rate": LAW_PITCH_RATE,
+    "linear_tangent": LAW_LINEAR_TANGENT,
+    "attitude_table": LAW_ATTITUDE_TABLE,
+}
+
+# Columns of Steering.parameters, per law:
+#   pitch_over      A rate x1 (rad/s), B binomial ramp coefficient k
+#   pitch_rate      A pitch rate, B yaw rate (rad/s), YAW_GIVEN (0/1), YAW (rad)
+#   linear_tangent  A tan(theta) at the start, B its rate (1/s), YAW_GIVEN, YAW as pitch_rate
+SP_A = 0
+SP_B = 1
+SP_YAW_GIVEN = 2
+SP_YAW = 3
+SP_SIZE = 4
+
+# Rows of Steering.table (attitude-table nodes of every phase, back to back)
+ST_TIME = 0
+ST_PITCH = 1  # rad
+ST_YAW = 2  # rad
+
+
+class Steering(NamedTuple):
+    """Every phase's open-loop steering law, the launch frame and the liftoff attitude."""
+
+    frame: np.ndarray  # (3, 3): rows U0, D0, C0 of the inertial launch frame (ECI)
+    laws: np.ndarray  # (P,) int: LAW_* of each phase
+    parameters: np.ndarray  # (P, SP_SIZE) float, SI
+    table_start: np.ndarray  # (P,) int: first node of an attitude_table phase
+    table_count: np.ndarray  # (P,) int
+    table: np.ndarray  # (3, n)
+    theta0_rad: float  # attitude the first flown phase starts from
+    psi0_rad: float
+
+
+class SteeringLaw(NamedTuple):
+    """One phase's law as scalars (what the derivative reads: no arrays to count)."""
+
+    law: int
+    a: float
+    b: float
+    yaw_given: bool
+    yaw_rad: float
+    table_start: int
+    table_count: int
+
+
+class LawSpec(NamedTuple):
+    """One phase's law in SI units (see the SP_* columns for what ``a`` and ``b`` mean)."""
+
+    law: str
+    a: float = 0.0
+    b: float = 0.0
+    yaw_rad: float | None = None
+    table_time_s: tuple[float, ...] = ()
+    table_pitch_rad: tuple[float, ...] = ()
+    table_yaw_rad: tuple[float, ...] = ()
+
+
+def compile_steering(frame: np.ndarray, laws: list[LawSpec], theta0_rad: float,
+                     psi0_rad: float) -> Steering:
+    """The record of every phase's law, in phase order."""
+    parameters = np.zeros((len(laws), SP_SIZE))
+    starts = np.zeros(len(laws), dtype=np.int64)
+    counts = np.zeros(len(laws), dtype=np.int64)
+    nodes: list[list[float]] = [[], [], []]
+    for p, spec in enumerate(laws):
+        parameters[p, SP_A] = spec.a
+        parameters[p, SP_B] = spec.b
+        if spec.yaw_rad is not None:
+            parameters[p, SP_YAW_GIVEN] = 1.0
+            parameters[p, SP_YAW] = spec.yaw_rad
+        if spec.law == "attitude_table":
+            starts[p] = len(nodes[0])
+            counts[p] = len(spec.table_time_s)
+            nodes[0] += list(spec.table_time_s)
+            nodes[1] += list(spec.table_pitch_rad)
+            nodes[2] += list(spec.table_yaw_rad or (0.0,) * len(spec.table_time_s))
+    table = np.array(nodes, dtype=np.float64) if nodes[0] else np.zeros((3, 1))
+    return Steering(np.ascontiguousarray(frame, dtype=np.float64),
+                    np.array([LAW_CODES[spec.law] for spec in laws], dtype=np.int64),
+                    parameters, starts, counts, np.ascontiguousarray(table), float(theta0_rad),
+                    float(psi0_rad))
+
+
+@njit(cache=True, inline="always")
+def law_of(steering: Steering, p: int) -> SteeringLaw:
+    """Phase ``p``'s law as scalars."""
+    row = steering.parameters
+    return SteeringLaw(steering.laws[p], row[p, SP_A], row[p, SP_B], row[p, SP_YAW_GIVEN] > 0.0,
+                       row[p, SP_YAW], steering.table_start[p], steering.table_count[p])
 
 
 @njit(cache=True, inline="always")
@@ -79,13 +171,13 @@ def plane_angles(u: np.ndarray, frame: np.ndarray, psi_hint: float):
 
 
 @njit(cache=True, inline="always")
-def _start_yaw(phase: np.ndarray, psi_start: float) -> float:
-    return phase[PH_P3] if phase[PH_P2] > 0.0 else psi_start
+def _start_yaw(law: SteeringLaw, psi_start: float) -> float:
+    return law.yaw_rad if law.yaw_given else psi_start
 
 
 @njit(cache=True, inline="always")
 def commanded_axis(
-    phase: np.ndarray,
+    law: SteeringLaw,
     tau: float,
     length: float,
     theta_start: float,
@@ -95,40 +187,36 @@ def commanded_axis(
     v_air_unit: np.ndarray,
     has_airspeed: bool,
     frame: np.ndarray,
-    steer_time: np.ndarray,
-    steer_pitch: np.ndarray,
-    steer_yaw: np.ndarray,
+    table: np.ndarray,
     out: np.ndarray,
 ) -> float:
     """Write the commanded body axis into ``out``; return the commanded pitch (rad).
 
-    ``phase`` is the phase's row (law and parameters, see ``layout``), ``tau`` the time
-    since the phase started and ``length`` the phase's duration.
+    ``tau`` is the time since the phase started, ``length`` the phase's duration and
+    ``table`` the steering record's attitude-table nodes.
     """
-    law = int(phase[PH_LAW])
-    if law == LAW_PITCH_OVER:
-        ramp = tau - phase[PH_P1] * 0.5 * tau * tau / length if length > 0.0 else 0.0
-        theta = theta_start - phase[PH_P0] * ramp
+    kind = law.law
+    if kind == LAW_PITCH_OVER:
+        ramp = tau - law.b * 0.5 * tau * tau / length if length > 0.0 else 0.0
+        theta = theta_start - law.a * ramp
         axis_from_angles(theta, psi_start, frame, out)
         return theta
-    if law == LAW_PITCH_RATE:
-        theta = theta_start + phase[PH_P0] * tau
-        axis_from_angles(theta, _start_yaw(phase, psi_start) + phase[PH_P1] * tau, frame, out)
+    if kind == LAW_PITCH_RATE:
+        theta = theta_start + law.a * tau
+        axis_from_angles(theta, _start_yaw(law, psi_start) + law.b * tau, frame, out)
         return theta
-    if law == LAW_LINEAR_TANGENT:
-        theta = np.arctan(phase[PH_P0] + phase[PH_P1] * tau)
-        axis_from_angles(theta, _start_yaw(phase, psi_start), frame, out)
+    if kind == LAW_LINEAR_TANGENT:
+        theta = np.arctan(law.a + law.b * tau)
+        axis_from_angles(theta, _start_yaw(law, psi_start), frame, out)
         return theta
-    if law == LAW_ATTITUDE_TABLE:
-        start = int(phase[PH_P0])
-        count = int(phase[PH_P1])
-        theta = interp_clamped(tau, steer_time, steer_pitch, start, count)
-        psi = interp_clamped(tau, steer_time, steer_yaw, start, count)
+    if kind == LAW_ATTITUDE_TABLE:
+        theta = interp_table(tau, table, ST_PITCH, law.table_start, law.table_count)
+        psi = interp_table(tau, table, ST_YAW, law.table_start, law.table_count)
         axis_from_angles(theta, psi, frame, out)
         return theta
-    if law in (LAW_ZERO_ALPHA, LAW_ALPHA_RAMP) and has_airspeed:
+    if kind in (LAW_ZERO_ALPHA, LAW_ALPHA_RAMP) and has_airspeed:
         gamma_air, psi_air = angles_from_axis(v_air_unit, frame, psi_start)
-        if law == LAW_ZERO_ALPHA:
+        if kind == LAW_ZERO_ALPHA:
             out[0], out[1], out[2] = v_air_unit[0], v_air_unit[1], v_air_unit[2]
             return gamma_air
         remaining = 1.0 - tau / length if length > 0.0 else 0.0

@@ -19,12 +19,12 @@ import numpy as np
 
 from launchtool.config.mission import InsertionTarget
 from launchtool.config.vehicle import G0_MPS2
-from launchtool.optimize.variables import Binding, CaseBuilder
-from launchtool.simulation import layout as L
-from launchtool.simulation.batch import propagate_batch
+from launchtool.optimize.variables import CaseBuilder, VariableBinding
+from launchtool.simulation.batch import BatchResult, propagate_cases
 from launchtool.simulation.orbit import orbit_conditions
-from launchtool.simulation.problem import CompiledProblem, ProblemInfo
-from launchtool.simulation.run import Handover
+from launchtool.simulation.problem import Problem, ProblemInfo
+from launchtool.simulation.propagator import STATUS_NAMES, SU_MAX_Q, SU_MAX_Q_ALPHA
+from launchtool.simulation.run import Handover, start_of
 from launchtool.simulation.targets import (
     Residual,
     cutoff_field,
@@ -59,11 +59,10 @@ class Counters:
 class TrajectoryNLP:
     """J(x) and c(x) of a mission, evaluated in parallel batches."""
 
-    def __init__(self, problem: CompiledProblem, info: ProblemInfo, bindings: list[Binding],
+    def __init__(self, problem: Problem, info: ProblemInfo, bindings: list[VariableBinding],
                  freeze_steps: bool = True, handover: Handover | None = None):
         self.info = info
-        n_elements = problem.elements.shape[0]
-        self.handover = handover or Handover(info.y0, 0.0, 0, np.zeros(n_elements))
+        self.handover = handover or start_of(problem)
         self.bindings = bindings
         self.counters = Counters()
         mission = info.mission
@@ -80,27 +79,26 @@ class TrajectoryNLP:
         if freeze_steps:
             # Fix each phase's step count at the initial guess's (phases it never reached
             # keep run-time sizing).
-            steps = self._run(self.x_initial[None])[5][0]
-            phases = problem.phases.copy()
+            steps = self._run(self.x_initial[None]).steps[0]
+            frozen = problem.phases.steps.copy()
             flown = steps > 0
-            phases[flown, L.PH_STEPS] = steps[flown]
-            self.problem = problem._replace(phases=phases)
+            frozen[flown] = steps[flown]
+            self.problem = problem._replace(phases=problem.phases._replace(steps=frozen))
             self.builder = CaseBuilder(self.problem, info, bindings)
         final = info.final_elements
         self.final_isp_s = float(np.mean([info.vehicle.elements[e].isp_vac_s for e in final]))
 
     # -- batches ------------------------------------------------------------------------
-    def _run(self, xs: np.ndarray):
-        phases, frames, pitch, yaw = self.builder.arrays(xs)
+    def _run(self, xs: np.ndarray) -> BatchResult:
         self.counters.trajectories += xs.shape[0]
         self.counters.batches += 1
-        start = self.handover
-        return propagate_batch(self.problem, start.state, start.time_s, start.phase,
-                               start.ignition_times, phases, frames, pitch, yaw)
+        return propagate_cases(self.builder.cases(xs), start=self.handover)
 
     def evaluate(self, xs: np.ndarray) -> list[Evaluation]:
         """Fly every row of ``xs`` (physical units, all variables)."""
-        status, t_end, y_end, summary, phase_times, _, heating = self._run(xs)
+        batch = self._run(xs)
+        status, t_end, y_end, summary = batch.status, batch.time_s, batch.state, batch.summary
+        phase_times, heating = batch.phase_times, batch.phase_heating
         earth = self.info.mission.environment.earth
         out = []
         fairing = self.placards.fairing
@@ -108,7 +106,7 @@ class TrajectoryNLP:
             (p for p, ph in enumerate(self.info.mission.phases) if fairing in ph.jettison), None
         )
         for k in range(xs.shape[0]):
-            name = L.STATUS_NAMES[int(status[k])]
+            name = STATUS_NAMES[int(status[k])]
             y = y_end[k]
             finite = bool(np.all(np.isfinite(y)))
             conditions = orbit_conditions(y[:3], y[3:6], float(t_end[k]), earth) if finite else {}
@@ -116,8 +114,8 @@ class TrajectoryNLP:
             fairing_heat = math.nan
             if jettison_phase is not None and phase_times[k, jettison_phase, 1] > 0:
                 fairing_heat = float(heating[k, jettison_phase])
-            residuals += placard_residuals(float(summary[k, L.SU_MAX_Q]),
-                                           float(summary[k, L.SU_MAX_Q_ALPHA]),
+            residuals += placard_residuals(float(summary[k, SU_MAX_Q]),
+                                           float(summary[k, SU_MAX_Q_ALPHA]),
                                            fairing_heat if math.isfinite(fairing_heat) else 0.0,
                                            self.placards)
             margin = self.margin_of(name, y, conditions, phase_times[k])
@@ -131,15 +129,17 @@ class TrajectoryNLP:
         joins the inserted branch continuously at zero margin; a large negative number for
         flights that ended before the final phase."""
         final = self.info.final_elements
-        left = float(sum(y[6 + e] for e in final)) if np.all(np.isfinite(y)) else 0.0
+        first = self.problem.layout.propellant
+        left = float(sum(y[first + e] for e in final)) if np.all(np.isfinite(y)) else 0.0
         loaded = float(sum(self.info.vehicle.elements[e].propellant_mass_kg for e in final))
         if status == "inserted":
             return left
-        last = self.problem.phases.shape[0] - 1
+        propulsion = self.problem.propulsion
+        last = propulsion.inert_mass_kg.shape[0] - 1
         reached_final = phase_times[last, 1] > 0.0
         if status == "propellant_depleted" and reached_final and conditions:
-            mass = float(self.problem.phase_mass[last]) + sum(
-                y[6 + e] for e in np.flatnonzero(self.problem.attached[last]))
+            mass = float(propulsion.inert_mass_kg[last]) + sum(
+                y[first + e] for e in np.flatnonzero(propulsion.attached[last]))
             missing = self._missing_speed(conditions)
             return -mass * math.expm1(max(missing, 0.0) / (G0_MPS2 * self.final_isp_s))
         unflown = int(np.sum(~(phase_times[self.handover.phase:, 1] > 0.0)))
@@ -147,11 +147,11 @@ class TrajectoryNLP:
 
     def _missing_speed(self, conditions: dict[str, float]) -> float:
         mu = self.info.mission.environment.earth.gravitational_parameter_m3_s2
-        if self.problem.scalars[L.SC_CUTOFF_ENERGY] > 0:
-            energy_gap = self.problem.scalars[L.SC_TARGET_ENERGY] - conditions[
-                "specific_energy_J_kg"]
+        integration = self.problem.integration
+        if integration.cutoff_on_energy:
+            energy_gap = integration.target_energy_J_kg - conditions["specific_energy_J_kg"]
             return energy_gap / conditions["speed_mps"]
-        target = self.problem.scalars[L.SC_TARGET_SPEED]
+        target = integration.target_speed_mps
         if target <= 0:
             target = math.sqrt(mu / conditions["radius_m"])
         return target - conditions["speed_mps"]

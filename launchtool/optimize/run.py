@@ -12,8 +12,14 @@ import yaml
 from launchtool.errors import InputError
 from launchtool.optimize.driver import OptimizationResult, ProgressCallback, optimize
 from launchtool.optimize.nlp import TrajectoryNLP
-from launchtool.optimize.variables import Binding, bind_variables, steering_document
+from launchtool.optimize.variables import (
+    CaseBuilder,
+    VariableBinding,
+    bind_variables,
+    steering_document,
+)
 from launchtool.outputs.atomic import write_text_atomic
+from launchtool.simulation.problem import Problem, ProblemInfo
 from launchtool.simulation.run import Trajectory, fly, prepare
 from launchtool.simulation.targets import Residual, insertion_residuals, placard_residuals
 
@@ -23,7 +29,7 @@ class OptimizeOutcome:
     """Everything `optimize` produced."""
 
     result: OptimizationResult
-    bindings: list[Binding]
+    bindings: list[VariableBinding]
     initial: Trajectory
     final: Trajectory
     residuals: list[Residual]
@@ -56,19 +62,22 @@ def check_optimisable(info_mission, mission_path: Path) -> None:
 
 
 def run_optimize(mission_path: Path, out_dir: Path, model: str = "3dof",
-                 progress: ProgressCallback | None = None) -> OptimizeOutcome:
-    """Optimise a mission's steering and write steering, trajectory and reports to out_dir."""
-    problem, info, _ = prepare(mission_path, model=model)
+                 progress: ProgressCallback | None = None,
+                 prepared: tuple[Problem, ProblemInfo] | None = None) -> OptimizeOutcome:
+    """Optimise a mission's steering and write steering, trajectory and reports to out_dir.
+
+    ``prepared`` is the mission already compiled for ``model`` (saves reading it again).
+    """
+    problem, info = prepared or prepare(mission_path, model=model)[:2]
     mission = info.mission
     check_optimisable(mission, mission_path)
     bindings = bind_variables(mission, problem, info)
+    builder = CaseBuilder(problem, info, bindings)
     initial_x = np.array([b.initial for b in bindings])
-    initial_path = out_dir / "initial_steering.yaml"
-    write_text_atomic(initial_path, yaml.safe_dump(steering_document(mission, bindings,
-                                                                     initial_x),
-                                                   sort_keys=False))
-    initial_problem, initial_info, _ = prepare(mission_path, initial_path, model=model)
-    initial = fly(initial_problem, initial_info, record=False, model=model)
+    write_text_atomic(out_dir / "initial_steering.yaml",
+                      yaml.safe_dump(steering_document(mission, bindings, initial_x),
+                                     sort_keys=False))
+    initial = fly(builder.case(initial_x), info, record=False, model=model)
     nlp = TrajectoryNLP(problem, info, bindings)
     assert mission.optimization is not None
     result = optimize(nlp, mission.optimization.optimizer, progress)
@@ -76,9 +85,9 @@ def run_optimize(mission_path: Path, out_dir: Path, model: str = "3dof",
     write_text_atomic(steering_path, yaml.safe_dump(steering_document(mission, bindings,
                                                                       result.x),
                                                     sort_keys=False))
-    # Replay exactly as `simulate --steering` will: the reported optimum is that flight.
-    final_problem, final_info, _ = prepare(mission_path, steering_path, model=model)
-    final = fly(final_problem, final_info, record=True, model=model)
+    # The reported optimum is the flight `simulate --steering` replays: the mission's own
+    # step sizing with the optimised values (bindings write what the file's values compile to).
+    final = fly(builder.case(result.x), info, record=True, model=model)
     residuals = trajectory_residuals(final)
     converged = (result.success and final.status == "inserted"
                  and all(r.satisfied for r in residuals))

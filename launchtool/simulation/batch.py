@@ -1,58 +1,97 @@
-"""Many trajectories of one problem at once, in parallel threads (compiled).
+"""Many trajectories at once: every case is a whole problem of its own (compiled).
 
-Each case has its own phase table (steering parameters), launch frame and attitude-table
-values; everything else is shared. This is what the optimiser's finite differences and the
-dispersions run on.
+Cases may differ in any field of any record (steering, masses, thrust, aerodynamics, wind
+profiles of different lengths): they travel as a ``numba.typed.List`` of problems.
+Small batches run serially; large ones in threads (``parallel``), where the threads pay.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit, prange
+from numba.typed import List
 
-from launchtool.simulation.layout import PS_HEATING, PS_SIZE, SU_SIZE
-from launchtool.simulation.problem import CompiledProblem
-from launchtool.simulation.propagator import propagate
+from launchtool.dynamics.state import PS_FIXED, PS_HEATING
+from launchtool.simulation.problem import Problem
+from launchtool.simulation.propagator import SU_SIZE, propagate
+from launchtool.simulation.run import Handover
+
+THREADED_MIN_CASES = 16  # below this the threads' start-up costs more than they save
+
+
+@dataclass
+class BatchResult:
+    """Per-case outputs, the case first."""
+
+    status: np.ndarray  # (N,) int STATUS_*
+    time_s: np.ndarray
+    state: np.ndarray  # (N, n_state)
+    summary: np.ndarray  # (N, SU_SIZE)
+    phase_times: np.ndarray  # (N, P, 2)
+    steps: np.ndarray  # (N, P)
+    phase_heating: np.ndarray  # (N, P)
+
+
+@njit(cache=True)
+def _fly_case(case, y0, t0, first_phase, ign0, k, status, t_end, y_end, summary, phase_times,
+              steps, heating):
+    n_phases = phase_times.shape[1]
+    phase_ps = np.zeros((n_phases, PS_FIXED + ign0.shape[0]))
+    s, t, y, _ = propagate(
+        case, y0, t0, first_phase, ign0, steps[k], phase_times[k], phase_ps, summary[k],
+        np.zeros(0), np.zeros((0, y0.shape[0])), np.zeros((0, 1)), np.zeros(0, dtype=np.int64),
+    )
+    status[k] = s
+    t_end[k] = t
+    y_end[k] = y
+    for p in range(n_phases):
+        heating[k, p] = phase_ps[p, PS_HEATING]
+
+
+@njit(cache=True)
+def _serial(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, phase_times,
+            steps, heating):
+    for k in range(len(cases)):
+        _fly_case(cases[k], y0s[k], t0, first_phase, ign0, k, status, t_end, y_end, summary,
+                  phase_times, steps, heating)
 
 
 @njit(cache=True, parallel=True)
-def propagate_batch(prob, y0, t0, first_phase, ign0, phases_b, frames_b, steer_pitch_b,
-                    steer_yaw_b):
-    """Fly every case from state ``y0`` at ``t0`` and phase ``first_phase`` (ignition times
-    ``ign0`` of the elements already burning); returns status, end time, end state,
-    summary, phase times, steps and phase-start heating, each with the case first."""
-    n_cases = phases_b.shape[0]
-    n_phases = phases_b.shape[1]
-    n_state = y0.shape[0]
-    status = np.zeros(n_cases, dtype=np.int64)
-    t_end = np.zeros(n_cases)
-    y_end = np.zeros((n_cases, n_state))
-    summary = np.zeros((n_cases, SU_SIZE))
-    phase_times = np.zeros((n_cases, n_phases, 2))
-    steps = np.zeros((n_cases, n_phases), dtype=np.int64)
-    heating = np.zeros((n_cases, n_phases))
-    for k in prange(n_cases):
-        case = CompiledProblem(
-            prob.env, frames_b[k], prob.elements, prob.tab_time, prob.tab_thrust,
-            prob.tab_mdot, prob.aero, prob.aero_mach, prob.aero_ca_on, prob.aero_ca_off,
-            prob.aero_cna, prob.aero_xcp, phases_b[k], prob.burning, prob.attached,
-            prob.phase_mass, prob.wind_alt, prob.wind_north, prob.wind_east, prob.steer_time,
-            steer_pitch_b[k], steer_yaw_b[k], prob.scalars, prob.rot, prob.mp_prop,
-            prob.mp_xcg, prob.mp_iyy, prob.mp_ixx, prob.gs_time, prob.gs_att, prob.gs_rate,
-            prob.gs_lass, prob.gs_fwd, prob.six, prob.blk_table, prob.blk_flat, prob.cmd_time,
-            prob.cmd_pitch, prob.cmd_yaw, prob.mp_izz, prob.dstate_size,
-        )
-        phase_ps = np.zeros((n_phases, PS_SIZE))
-        phase_ign = np.zeros((n_phases, prob.elements.shape[0]))
-        empty = np.zeros(0)
-        s, t, y, _ = propagate(
-            case, y0, t0, first_phase, ign0, steps[k], phase_times[k], phase_ps, phase_ign,
-            summary[k],
-            empty, np.zeros((0, n_state)), np.zeros((0, 1)), np.zeros(0, dtype=np.int64),
-        )
-        status[k] = s
-        t_end[k] = t
-        y_end[k] = y
-        for p in range(n_phases):
-            heating[k, p] = phase_ps[p, PS_HEATING]
-    return status, t_end, y_end, summary, phase_times, steps, heating
+def _threaded(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, phase_times,
+              steps, heating):
+    for k in prange(len(cases)):
+        _fly_case(cases[k], y0s[k], t0, first_phase, ign0, k, status, t_end, y_end, summary,
+                  phase_times, steps, heating)
+
+
+def propagate_cases(cases: list[Problem], start: Handover | None = None,
+                    threads: bool | None = None) -> BatchResult:
+    """Fly every case from its own initial state, or all from one hand-over ``start``.
+
+    ``threads`` None chooses: threads for batches of ``THREADED_MIN_CASES`` or more.
+    """
+    n = len(cases)
+    first = cases[0]
+    n_phases = first.phases.end_kind.shape[0]
+    n_elements = first.layout.n_elements
+    if start is None:
+        y0s = np.array([case.initial_state for case in cases])
+        t0, first_phase, ign0 = 0.0, 0, np.zeros(n_elements)
+    else:
+        y0s = np.repeat(start.state[None], n, axis=0)
+        t0, first_phase, ign0 = start.time_s, start.phase, start.ignition_times
+    typed = List()
+    for case in cases:
+        typed.append(case)
+    result = BatchResult(
+        np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros((n, y0s.shape[1])),
+        np.zeros((n, SU_SIZE)), np.zeros((n, n_phases, 2)),
+        np.zeros((n, n_phases), dtype=np.int64), np.zeros((n, n_phases)))
+    runner = _threaded if (threads if threads is not None else n >= THREADED_MIN_CASES) \
+        else _serial
+    runner(typed, y0s, float(t0), int(first_phase), np.asarray(ign0, dtype=np.float64),
+           result.status, result.time_s, result.state, result.summary, result.phase_times,
+           result.steps, result.phase_heating)
+    return result

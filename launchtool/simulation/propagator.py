@@ -3,23 +3,31 @@
 Every phase is integrated with a fixed number of equal RK4 steps ``n`` over its length
 ``L``: ``h = L / n``. A phase whose length is known when it starts (a time, a duration, the
 burnout of an element) takes that length directly. A phase that ends at a state event
-(heating threshold, altitude, insertion) is first marched at the nominal step to find the
-step in which the event function changes sign, the root inside that step is found by
-re-integrating the step with a variable length, and then ``L`` is refined by secant
-iterations on ``g(y_n(L))`` so that the phase ends exactly on the event with exactly ``n``
-steps. The terminal state is therefore a smooth function of the steering parameters,
-which the optimiser relies on, and the event time is located to ~1e-9 s.
+(heating threshold, altitude, insertion) is found in three moves, none of which
+re-integrates the phase:
+
+1. a march at the bracketing step (the nominal step, or ``max_duration / steps``) finds the
+   step in which the event function changes sign; the derivative at each step's end is the
+   next step's first stage, so the march costs four evaluations a step;
+2. the root inside that step comes from the step's own data: the cubic Hermite interpolant
+   of the state through both ends (values and derivatives), the event function evaluated
+   on it, Illinois iterations on the time;
+3. the phase is then flown once in its ``n`` equal steps to that length, and a short RK4
+   step from its end (``|dt|`` about the interpolation error, 1e-5 s) lands on the event to
+   ~1e-10 s, by secant iterations on the event function.
+
+The terminal state is therefore a smooth function of the steering parameters to the
+integrator's precision (the step count is fixed), which the optimiser relies on.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from launchtool.dynamics.rigid_body import autopilot_sample, evaluate_6dof
-from launchtool.dynamics.translational import WORK_ROWS, evaluate
-from launchtool.guidance.autopilot import DS_NEXT_SAMPLE
-from launchtool.simulation.layout import (
+from launchtool.dynamics.channels import (
     AX_ALPHA,
     AX_ALPHA_TOTAL,
     AX_ALTITUDE,
@@ -32,60 +40,69 @@ from launchtool.simulation.layout import (
     AX_Q_ALPHA,
     AX_SIZE,
     AX_YAW,
+)
+from launchtool.dynamics.rigid_body import RigidBody, autopilot_sample, evaluate_6dof
+from launchtool.dynamics.state import (
+    MODEL_6DOF,
+    MODEL_ENHANCED,
+    PS_ALPHA0,
+    PS_BETA0,
+    PS_FIXED,
+    PS_HEATING,
+    PS_IGNITION,
+    PS_LENGTH,
+    PS_PSI,
+    PS_T_START,
+    PS_THETA,
+    StateLayout,
+)
+from launchtool.dynamics.translational import W_HELD, WORK_ROWS, PhaseModel, evaluate
+from launchtool.environment.atmosphere import Atmosphere
+from launchtool.environment.earth import Earth
+from launchtool.environment.wind import Wind
+from launchtool.guidance.autopilot import DS_NEXT_SAMPLE
+from launchtool.guidance.enhanced import PitchLoop
+from launchtool.guidance.steering import law_of
+from launchtool.numerics import copy_into, hot
+from launchtool.simulation.phases import (
     END_ALTITUDE,
     END_BURNOUT,
     END_DURATION,
     END_HEATING_BELOW,
     END_INSERTION,
     END_TIME,
-    ENV_MU,
-    MODEL_6DOF,
-    MODEL_ENHANCED,
-    PH_CLOSED_LOOP,
-    PH_END_ELEMENT,
-    PH_END_KIND,
-    PH_END_VALUE,
-    PH_MAX_DURATION,
-    PH_STEPS,
-    PS_ALPHA0,
-    PS_BETA0,
-    PS_HEATING,
-    PS_LENGTH,
-    PS_PSI,
-    PS_SIZE,
-    PS_T_START,
-    PS_THETA,
-    RO_GIMBAL_LIMIT,
-    RO_MODEL,
-    SC_CUTOFF_ENERGY,
-    SC_MAX_TIME,
-    SC_PSI0,
-    SC_STEP,
-    SC_TARGET_ENERGY,
-    SC_TARGET_SPEED,
-    SC_THETA0,
-    STATUS_COMPLETED,
-    STATUS_DEPLETED,
-    STATUS_DIVERGED,
-    STATUS_IMPACT,
-    STATUS_INSERTED,
-    STATUS_RUNNING,
-    STATUS_TIME_LIMIT,
-    STATUS_TUMBLING,
-    SU_MAX_Q,
-    SU_MAX_Q_ALPHA,
-    SU_SIZE,
-    SU_T_MAX_Q,
-    SU_T_MAX_Q_ALPHA,
-    SX_ACT0,
-    SX_AUTOPILOT,
-    SX_IDEAL,
-    SX_PERIOD,
-    SX_Q0,
-    SX_RATE_LIMIT,
-    SX_SUBSTEPS,
+    Integration,
 )
-from launchtool.vehicle.propulsion import time_to_depletion
+from launchtool.vehicle.aerodynamics import Aero
+from launchtool.vehicle.mass_properties import MassProperties
+from launchtool.vehicle.propulsion import Propulsion, phase_stack, time_to_depletion
+
+# Trajectory status
+STATUS_RUNNING = 0
+STATUS_INSERTED = 1
+STATUS_IMPACT = 2
+STATUS_DIVERGED = 3
+STATUS_DEPLETED = 4
+STATUS_TIME_LIMIT = 5
+STATUS_COMPLETED = 6
+STATUS_TUMBLING = 7
+STATUS_NAMES = (
+    "running",
+    "inserted",
+    "impact",
+    "diverged",
+    "propellant_depleted",
+    "time_limit",
+    "completed",
+    "tumbling",
+)
+
+# Summary vector of one trajectory: placard maxima and when they occur
+SU_MAX_Q = 0
+SU_T_MAX_Q = 1
+SU_MAX_Q_ALPHA = 2
+SU_T_MAX_Q_ALPHA = 3
+SU_SIZE = 4
 
 IMPACT_ALTITUDE_M = -1.0  # below the ellipsoid by more than this ends the flight
 TUMBLE_ALPHA_RAD = 0.5  # 6DOF: a total angle of attack beyond ~29 deg ...
@@ -93,79 +110,127 @@ TUMBLE_MIN_Q_PA = 1000.0  # ... with real dynamic pressure means control is lost
 LENGTH_TOLERANCE_S = 1e-10
 MAX_REFINEMENTS = 12
 
+# Rows of the stage array of a workspace
+K1, K2, K3, K4, Y_STAGE, Y_SAVE, Y_A, K_A, Y_B, K_B = range(10)
+STAGE_ROWS = 10
+
+
+class Dynamics(NamedTuple):
+    """The records the equations of motion read (the hot path binds only these)."""
+
+    model: int
+    layout: StateLayout
+    earth: Earth
+    atmosphere: Atmosphere
+    wind: Wind
+    propulsion: Propulsion
+    aero: Aero
+    mass_properties: MassProperties
+    frame: np.ndarray
+    steer_table: np.ndarray
+    pitch_loop: PitchLoop
+    rigid_body: RigidBody
+
+
+@njit(cache=True)
+def dynamics_of(problem) -> Dynamics:
+    """The hot path's view of a problem."""
+    return Dynamics(problem.model, problem.layout, problem.earth, problem.atmosphere,
+                    problem.wind, problem.propulsion, problem.aero, problem.mass_properties,
+                    problem.steering.frame, problem.steering.table, problem.pitch_loop,
+                    problem.rigid_body)
+
+
+@njit(cache=True)
+def phase_model(problem, p: int) -> PhaseModel:
+    """Phase ``p`` as the scalars the equations of motion read."""
+    table = problem.phases
+    return PhaseModel(p, table.aero_set[p], table.powered[p], table.closed_loop[p],
+                      law_of(problem.steering, p), phase_stack(problem.propulsion, p))
+
 
 @njit(cache=True)
 def new_workspace(n_state: int):
-    """Scratch arrays of one trajectory: RK4 stages, aux, vector work rows, and the gimbal
-    commands the 6DOF's zero-order hold keeps."""
-    return (
-        np.zeros((6, n_state)),  # k1..k4, y_stage, y_save
-        np.zeros((2, AX_SIZE)),  # aux at the step start, scratch aux of the other stages
-        np.zeros((WORK_ROWS, 3)),
-        np.zeros(2),  # held pitch and yaw gimbal commands
-    )
+    """Scratch arrays of one trajectory: RK4 stages and march buffers, aux at the step start
+    and a scratch aux, and the kernels' vector work rows (the 6DOF's held gimbal commands
+    among them)."""
+    return np.zeros((STAGE_ROWS, n_state)), np.zeros((2, AX_SIZE)), np.zeros((WORK_ROWS, 3))
 
 
 @njit(cache=True, inline="always")
-def is_rigid_body(prob, p: int) -> bool:
-    """Phase ``p`` is flown with the 6DOF rigid-body model."""
-    return prob.rot[RO_MODEL] == MODEL_6DOF and prob.phases[p, PH_CLOSED_LOOP] > 0.0
+def is_rigid_body(dyn: Dynamics, phase: PhaseModel) -> bool:
+    """The phase is flown with the 6DOF rigid-body model."""
+    return dyn.model == MODEL_6DOF and phase.closed_loop
 
 
-@njit(cache=True)
-def derivative(prob, p, t, y, ps, ign, dy, aux, work, held, full=True):
-    """State derivative of the model that flies phase ``p``."""
-    if is_rigid_body(prob, p):
-        evaluate_6dof(prob, p, t, y, ps, ign, dy, aux, work, held[0], held[1], full)
+@hot
+def derivative(dyn: Dynamics, phase: PhaseModel, t: float, y: np.ndarray, ps: np.ndarray,
+               dy: np.ndarray, aux: np.ndarray, work: np.ndarray, full: bool):
+    """State derivative of the model that flies the phase."""
+    if is_rigid_body(dyn, phase):
+        evaluate_6dof(dyn.earth, dyn.atmosphere, dyn.wind, dyn.propulsion, dyn.aero,
+                      dyn.mass_properties, dyn.pitch_loop, dyn.rigid_body, dyn.frame,
+                      dyn.layout, phase, t, y, ps, dy, aux, work, full)
     else:
-        evaluate(prob, p, t, y, ps, ign, dy, aux, work, full)
+        evaluate(dyn.earth, dyn.atmosphere, dyn.wind, dyn.propulsion, dyn.aero,
+                 dyn.mass_properties, dyn.pitch_loop, dyn.frame, dyn.steer_table, dyn.layout,
+                 dyn.model == MODEL_ENHANCED, phase, t, y, ps, dy, aux, work, full)
 
 
-@njit(cache=True)
-def rk4_step(prob, p, t, y, h, ps, ign, stages, auxes, work, y_out, held):
-    """One classical RK4 step; ``auxes[0]`` is left holding the values at the step start."""
+@hot
+def rk4_rest(dyn: Dynamics, phase: PhaseModel, t: float, y: np.ndarray, h: float,
+             ps: np.ndarray, stages: np.ndarray, k1: int, scratch: np.ndarray,
+             work: np.ndarray, y_out: np.ndarray):
+    """The rest of a classical RK4 step whose first stage ``stages[k1]`` is known."""
     n = y.shape[0]
-    k1 = stages[0]
-    k2 = stages[1]
-    k3 = stages[2]
-    k4 = stages[3]
-    ys = stages[4]
-    aux = auxes[0]
-    scratch = auxes[1]
-    derivative(prob, p, t, y, ps, ign, k1, aux, work, held)
+    ys = stages[Y_STAGE]
+    f1 = stages[k1]
+    k2 = stages[K2]
+    k3 = stages[K3]
+    k4 = stages[K4]
     for i in range(n):
-        ys[i] = y[i] + 0.5 * h * k1[i]
-    derivative(prob, p, t + 0.5 * h, ys, ps, ign, k2, scratch, work, held, False)
+        ys[i] = y[i] + 0.5 * h * f1[i]
+    derivative(dyn, phase, t + 0.5 * h, ys, ps, k2, scratch, work, False)
     for i in range(n):
         ys[i] = y[i] + 0.5 * h * k2[i]
-    derivative(prob, p, t + 0.5 * h, ys, ps, ign, k3, scratch, work, held, False)
+    derivative(dyn, phase, t + 0.5 * h, ys, ps, k3, scratch, work, False)
     for i in range(n):
         ys[i] = y[i] + h * k3[i]
-    derivative(prob, p, t + h, ys, ps, ign, k4, scratch, work, held, False)
+    derivative(dyn, phase, t + h, ys, ps, k4, scratch, work, False)
     for i in range(n):
-        y_out[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        y_out[i] = y[i] + h / 6.0 * (f1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True)
-def event_value(prob, kind: int, value: float, y: np.ndarray, aux: np.ndarray) -> float:
+@hot
+def rk4_step(dyn: Dynamics, phase: PhaseModel, t: float, y: np.ndarray, h: float,
+             ps: np.ndarray, stages: np.ndarray, auxes: np.ndarray, work: np.ndarray,
+             y_out: np.ndarray):
+    """One classical RK4 step; ``auxes[0]`` is left holding the values at the step start."""
+    derivative(dyn, phase, t, y, ps, stages[K1], auxes[0], work, True)
+    rk4_rest(dyn, phase, t, y, h, ps, stages, K1, auxes[1], work, y_out)
+
+
+@hot
+def event_value(dyn: Dynamics, integration: Integration, kind: int, value: float,
+                y: np.ndarray, aux: np.ndarray) -> float:
     """Event function of a state-event phase; the event is where it crosses zero."""
     if kind == END_HEATING_BELOW:
         return value - aux[AX_HEATING]
     if kind == END_ALTITUDE:
         return aux[AX_ALTITUDE] - value
     r = np.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2)
-    if prob.scalars[SC_CUTOFF_ENERGY] > 0.0:
+    if integration.cutoff_on_energy:
         # Insertion: specific orbital energy reaches the target orbit's (its semi-major axis).
         v2 = y[3] ** 2 + y[4] ** 2 + y[5] ** 2
-        return 0.5 * v2 - prob.env[ENV_MU] / r - prob.scalars[SC_TARGET_ENERGY]
+        return 0.5 * v2 - dyn.earth.mu_m3_s2 / r - integration.target_energy_J_kg
     # Insertion: inertial speed reaches the target (or the local circular speed).
-    target = prob.scalars[SC_TARGET_SPEED]
+    target = integration.target_speed_mps
     if target <= 0.0:
-        target = np.sqrt(prob.env[ENV_MU] / r)
+        target = np.sqrt(dyn.earth.mu_m3_s2 / r)
     return aux[AX_INERTIAL_SPEED] - target
 
 
-@njit(cache=True)
+@hot
 def _state_ok(y: np.ndarray) -> bool:
     for i in range(y.shape[0]):  # noqa: SIM110 (numba compiles loops, not all(genexpr))
         if not np.isfinite(y[i]):
@@ -184,63 +249,63 @@ def _track_placards(aux: np.ndarray, t: float, local_summary: np.ndarray):
         local_summary[SU_T_MAX_Q_ALPHA] = t
 
 
-@njit(cache=True)
+@hot
 def _record(rec_t, rec_y, rec_aux, rec_phase, row, t, y, aux, p):
     if row < rec_t.shape[0]:
         rec_t[row] = t
-        rec_y[row, :] = y
-        rec_aux[row, :] = aux
+        copy_into(rec_y[row], y)
+        copy_into(rec_aux[row], aux)
         rec_phase[row] = p
 
 
-@njit(cache=True)
-def integrate_phase(prob, p, t0, y0, length, n, ps, ign, ws, y_out, local_summary,
+@hot
+def integrate_phase(dyn, phase, t0, y0, length, n, ps, ws, y_out, local_summary,
                     rec_t, rec_y, rec_aux, rec_phase, rec_start):
-    """Integrate phase ``p`` over ``length`` seconds in ``n`` equal RK4 steps.
+    """Integrate a phase over ``length`` seconds in ``n`` equal RK4 steps.
 
     Records ``n + 1`` rows from ``rec_start`` (when recording) and tracks the phase's
     placard maxima. Returns ``(status, steps_done)``: status running, impact (the state is
     left at the start of the step that began below ground) or diverged.
     """
-    stages, auxes, work, held = ws
+    stages, auxes, work = ws
     aux = auxes[0]
     h = length / n
-    y_out[:] = y0
-    ycur = stages[5]
+    copy_into(y_out, y0)
+    ycur = stages[Y_SAVE]
     local_summary[:] = 0.0
-    status = STATUS_RUNNING
+    p = phase.index
     for k in range(n):
         t = t0 + k * h
-        ycur[:] = y_out
-        rk4_step(prob, p, t, ycur, h, ps, ign, stages, auxes, work, y_out, held)
+        copy_into(ycur, y_out)
+        rk4_step(dyn, phase, t, ycur, h, ps, stages, auxes, work, y_out)
         _record(rec_t, rec_y, rec_aux, rec_phase, rec_start + k, t, ycur, aux, p)
         _track_placards(aux, t, local_summary)
         if not _state_ok(y_out):
             return STATUS_DIVERGED, k + 1
         if aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M:
             # The step started below ground: stop there.
-            y_out[:] = ycur
+            copy_into(y_out, ycur)
             return STATUS_IMPACT, k
     # End point: one more evaluation for its derived quantities.
-    derivative(prob, p, t0 + length, y_out, ps, ign, stages[0], aux, work, held)
+    derivative(dyn, phase, t0 + length, y_out, ps, stages[K1], aux, work, True)
     _record(rec_t, rec_y, rec_aux, rec_phase, rec_start + n, t0 + length, y_out, aux, p)
     if aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M and length > 0.0:
-        status = STATUS_IMPACT
-    return status, n
+        return STATUS_IMPACT, n
+    return STATUS_RUNNING, n
 
 
 @njit(cache=True, inline="always")
-def _normalise_rigid_body(prob, y: np.ndarray):
+def _normalise_rigid_body(dyn: Dynamics, y: np.ndarray):
     """Keep the quaternion unit and the actuator inside its rate and position limits."""
-    six = prob.six
-    q0 = int(six[SX_Q0])
+    q0 = dyn.layout.quaternion
     norm = np.sqrt(y[q0] ** 2 + y[q0 + 1] ** 2 + y[q0 + 2] ** 2 + y[q0 + 3] ** 2)
     for i in range(4):
         y[q0 + i] /= norm
-    if six[SX_AUTOPILOT] > 0.0 and six[SX_IDEAL] == 0.0:
-        act = int(six[SX_ACT0])
-        limit = prob.rot[RO_GIMBAL_LIMIT]
-        rate = six[SX_RATE_LIMIT]
+    rigid = dyn.rigid_body
+    if rigid.autopilot and not rigid.ideal_actuator:
+        act = dyn.layout.actuator
+        limit = dyn.pitch_loop.gimbal_limit_rad
+        rate = rigid.rate_limit_rad_s
         for k in (act, act + 2):
             y[k + 1] = min(rate, max(-rate, y[k + 1]))
             if abs(y[k]) > limit:
@@ -248,149 +313,245 @@ def _normalise_rigid_body(prob, y: np.ndarray):
                 y[k + 1] = 0.0
 
 
-@njit(cache=True)
-def integrate_phase_6dof(prob, p, t0, y0, length, ps, ign, ws, y_out, local_summary, dstate,
+@hot
+def integrate_phase_6dof(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate,
                          rec_t, rec_y, rec_aux, rec_phase, rec_start):
     """Integrate a closed-loop phase with the 6DOF: RK4 sub-steps aligned to the flight
     computer's sample clock (the autopilot runs at each sample instant and its gimbal
     commands are held in between). Returns ``(status, rows_recorded, time_reached)``."""
-    stages, auxes, work, held = ws
+    stages, auxes, work = ws
     aux = auxes[0]
-    six = prob.six
-    period = six[SX_PERIOD]
-    h_max = period / six[SX_SUBSTEPS]
+    rigid = dyn.rigid_body
+    period = rigid.period_s
+    h_max = period / rigid.substeps
     t_end = t0 + length
-    y_out[:] = y0
-    ycur = stages[5]
+    copy_into(y_out, y0)
+    ycur = stages[Y_SAVE]
+    scratch = stages[Y_A]  # the autopilot's scratch (16 values at least: the state is longer)
     local_summary[:] = 0.0
     t = t0
     rows = 0
+    p = phase.index
     while t < t_end - 1e-12:
-        if six[SX_AUTOPILOT] > 0.0 and t >= dstate[DS_NEXT_SAMPLE] - 1e-9:
-            derivative(prob, p, t, y_out, ps, ign, stages[0], aux, work, held)
-            held[0], held[1] = autopilot_sample(prob, t, y_out, aux, dstate)
+        if rigid.autopilot and t >= dstate[DS_NEXT_SAMPLE] - 1e-9:
+            derivative(dyn, phase, t, y_out, ps, stages[K1], aux, work, True)
+            work[W_HELD, 0], work[W_HELD, 1] = autopilot_sample(
+                rigid, dyn.pitch_loop, t, y_out, aux, dstate, scratch)
             while dstate[DS_NEXT_SAMPLE] <= t + 1e-9:
                 dstate[DS_NEXT_SAMPLE] += period
         h = min(h_max, t_end - t)
-        if six[SX_AUTOPILOT] > 0.0:
+        if rigid.autopilot:
             h = min(h, dstate[DS_NEXT_SAMPLE] - t)
-        ycur[:] = y_out
-        rk4_step(prob, p, t, ycur, h, ps, ign, stages, auxes, work, y_out, held)
-        _normalise_rigid_body(prob, y_out)
+        copy_into(ycur, y_out)
+        rk4_step(dyn, phase, t, ycur, h, ps, stages, auxes, work, y_out)
+        _normalise_rigid_body(dyn, y_out)
         _record(rec_t, rec_y, rec_aux, rec_phase, rec_start + rows, t, ycur, aux, p)
         rows += 1
         _track_placards(aux, t, local_summary)
         if not _state_ok(y_out):
             return STATUS_DIVERGED, rows, t + h
         if aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M:
-            y_out[:] = ycur
+            copy_into(y_out, ycur)
             return STATUS_IMPACT, rows, t
-        if (six[SX_AUTOPILOT] > 0.0 and aux[AX_DYNAMIC_PRESSURE] > TUMBLE_MIN_Q_PA
+        if (rigid.autopilot and aux[AX_DYNAMIC_PRESSURE] > TUMBLE_MIN_Q_PA
                 and aux[AX_ALPHA_TOTAL] > TUMBLE_ALPHA_RAD):
             return STATUS_TUMBLING, rows, t + h
         t += h
-    derivative(prob, p, t_end, y_out, ps, ign, stages[0], aux, work, held)
+    derivative(dyn, phase, t_end, y_out, ps, stages[K1], aux, work, True)
     _record(rec_t, rec_y, rec_aux, rec_phase, rec_start + rows, t_end, y_out, aux, p)
     return STATUS_RUNNING, rows, t_end
 
 
-@njit(cache=True)
-def _depletion_limit(prob, p, t, y, ign, exclude):
+@hot
+def _depletion_limit(problem, p, t, y, ps, exclude):
+    elements = problem.propulsion.elements
+    first = problem.layout.propellant
     limit = np.inf
-    for e in range(prob.elements.shape[0]):
-        if prob.burning[p, e] and prob.attached[p, e] and e != exclude:
-            limit = min(limit, time_to_depletion(prob.elements, e, y[6 + e], t - ign[e]))
+    for e in range(elements.shape[0]):
+        if problem.propulsion.burning[p, e] and problem.propulsion.attached[p, e] and (
+                e != exclude):
+            limit = min(limit, time_to_depletion(elements, e, y[first + e],
+                                                 t - ps[PS_IGNITION + e]))
     return limit
 
 
-@njit(cache=True)
-def _locate_in_step(prob, p, kind, value, t, y, h_full, ps, ign, ws, g_start):
-    """Root of the event function inside one step, by the Illinois method on step length."""
-    stages, auxes, work, held = ws
+@njit(cache=True, inline="always")
+def _hermite(y_a, f_a, y_b, f_b, h, s, out):
+    """Cubic Hermite interpolant of a step at fraction ``s`` (values and derivatives at
+    both ends: third-order accurate, continuous with the step's end points)."""
+    s2 = s * s
+    s3 = s2 * s
+    h00 = 2.0 * s3 - 3.0 * s2 + 1.0
+    h10 = (s3 - 2.0 * s2 + s) * h
+    h01 = -2.0 * s3 + 3.0 * s2
+    h11 = (s3 - s2) * h
+    for i in range(out.shape[0]):
+        out[i] = h00 * y_a[i] + h10 * f_a[i] + h01 * y_b[i] + h11 * f_b[i]
+
+
+@hot
+def _locate_in_step(dyn, integration, phase, kind, value, t, h, g_a, g_b, ps, ws):
+    """Root of the event function inside the step ``[t, t + h]`` from its own data: Illinois
+    iterations on the Hermite interpolant. Returns ``(tau, rate)``: the time into the step
+    and the event function's rate there."""
+    stages, auxes, work = ws
     aux = auxes[0]
-    trial = stages[4].copy()
-    lo, hi = 0.0, h_full
-    g_lo = g_start
-    rk4_step(prob, p, t, y, h_full, ps, ign, stages, auxes, work, trial, held)
-    derivative(prob, p, t + h_full, trial, ps, ign, stages[0], aux, work, held)
-    g_hi = event_value(prob, kind, value, trial, aux)
+    trial = stages[Y_STAGE]
+    lo, hi = 0.0, h
+    g_lo, g_hi = g_a, g_b
+    rate = (g_b - g_a) / h
     side = 0
-    h = h_full
+    tau = h
     for _ in range(60):
-        h = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
-        rk4_step(prob, p, t, y, h, ps, ign, stages, auxes, work, trial, held)
-        derivative(prob, p, t + h, trial, ps, ign, stages[0], aux, work, held)
-        g = event_value(prob, kind, value, trial, aux)
+        tau = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        _hermite(stages[Y_A], stages[K_A], stages[Y_B], stages[K_B], h, tau / h, trial)
+        derivative(dyn, phase, t + tau, trial, ps, stages[K4], aux, work, True)
+        g = event_value(dyn, integration, kind, value, trial, aux)
         if g * g_hi > 0.0:
-            hi, g_hi = h, g
+            hi, g_hi = tau, g
             if side == -1:
                 g_lo *= 0.5
             side = -1
         else:
-            lo, g_lo = h, g
+            lo, g_lo = tau, g
             if side == 1:
                 g_hi *= 0.5
             side = 1
-        if hi - lo < 1e-12 or g == 0.0:
+        if hi - lo < 1e-9 or g == 0.0 or abs(g) < 1e-12 * (abs(g_a) + abs(g_b)):
             break
-    return h
+    if hi > lo:
+        rate = (g_hi - g_lo) / (hi - lo) if g_hi != g_lo else rate
+    return tau, rate
+
+
+@hot
+def _march_to_event(dyn, integration, phase, kind, value, t, y, limit, coarse, ps, ws):
+    """March at the bracketing step until the event function changes sign.
+
+    Returns ``(found, length, rate, state_ok)``: the event's time into the phase from the
+    step's Hermite interpolant and the event function's rate there, or the distance
+    marched when it was not found.
+    """
+    stages, auxes, work = ws
+    aux = auxes[0]
+    y_a = stages[Y_A]
+    y_b = stages[Y_B]
+    copy_into(y_a, y)
+    derivative(dyn, phase, t, y_a, ps, stages[K_A], aux, work, True)
+    g0 = event_value(dyn, integration, kind, value, y_a, aux)
+    if g0 >= 0.0 and kind != END_ALTITUDE:
+        return True, 0.0, 0.0, True
+    tau = 0.0
+    g_a = g0
+    while tau < limit - 1e-12:
+        h = min(coarse, limit - tau)
+        rk4_rest(dyn, phase, t + tau, y_a, h, ps, stages, K_A, auxes[1], work, y_b)
+        if not _state_ok(y_b):
+            return False, tau, 0.0, False
+        derivative(dyn, phase, t + tau + h, y_b, ps, stages[K_B], aux, work, True)
+        g_b = event_value(dyn, integration, kind, value, y_b, aux)
+        if (g_b >= 0.0 and g_a < 0.0) or (kind == END_ALTITUDE and g_b * g0 <= 0.0):
+            step, rate = _locate_in_step(dyn, integration, phase, kind, value, t + tau, h,
+                                         g_a, g_b, ps, ws)
+            return True, tau + step, rate, True
+        tau += h
+        copy_into(y_a, y_b)
+        copy_into(stages[K_A], stages[K_B])
+        g_a = g_b
+    return False, tau, 0.0, True
+
+
+@hot
+def _land_on_event(dyn, integration, phase, kind, value, t_end, rate, ps, ws, y_end):
+    """Secant steps of RK4 from the phase's end state ``y_end`` onto the event (in place);
+    returns the time moved (s) and whether the state stayed finite.
+
+    ``auxes[0]`` and ``stages[K1]`` hold the end point's derived quantities and derivative
+    (the last evaluation of :func:`integrate_phase`)."""
+    stages, auxes, work = ws
+    aux = auxes[0]
+    start = stages[Y_A]
+    copy_into(start, y_end)
+    g_start = event_value(dyn, integration, kind, value, start, aux)
+    moved = 0.0
+    g = g_start
+    prev_moved, prev_g = 0.0, g_start
+    for _ in range(MAX_REFINEMENTS):
+        if rate == 0.0 or not np.isfinite(rate):
+            break
+        correction = -g / rate
+        if abs(correction) < LENGTH_TOLERANCE_S:
+            break
+        moved += correction
+        rk4_rest(dyn, phase, t_end, start, moved, ps, stages, K1, auxes[1], work, y_end)
+        if not _state_ok(y_end):
+            return moved, False
+        derivative(dyn, phase, t_end + moved, y_end, ps, stages[K_B], aux, work, True)
+        g = event_value(dyn, integration, kind, value, y_end, aux)
+        if moved != prev_moved:
+            rate = (g - prev_g) / (moved - prev_moved)
+        prev_moved, prev_g = moved, g
+    return moved, True
 
 
 @njit(cache=True)
-def propagate(prob, y0, t0, first_phase, ign0, steps_out, phase_times, phase_ps, phase_ign,
+def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_ps,
               summary, rec_t, rec_y, rec_aux, rec_phase):
     """Fly the phases from ``first_phase`` on, from state ``y0`` at time ``t0``.
 
     Starting later than phase 0 continues a flight handed over from another model: ``ign0``
     holds the ignition times of the elements already burning, and the attitude the first
-    phase starts from is the problem's initial pitch and yaw (scalars).
+    phase starts from is the steering record's initial pitch and yaw.
 
     Outputs: ``steps_out[p]`` steps used, ``phase_times[p] = (start, end)``, the phase-start
-    values and ignition times of each phase, the placard ``summary`` and, when ``rec_t`` has
-    room, the recorded history. Returns ``(status, t_end, y_end, rows_recorded)``.
+    values (ignition times included) of each phase, the placard ``summary`` and, when
+    ``rec_t`` has room, the recorded history. Returns ``(status, t_end, y_end, rows)``.
     """
+    dyn = dynamics_of(problem)
+    table = problem.phases
+    integration = problem.integration
     n_state = y0.shape[0]
-    n_phases = prob.phases.shape[0]
-    n_elements = prob.elements.shape[0]
+    n_phases = table.end_kind.shape[0]
+    n_elements = problem.layout.n_elements
+    burning = problem.propulsion.burning
     ws = new_workspace(n_state)
-    stages, auxes, work, held = ws
+    stages, auxes, work = ws
     aux = auxes[0]
     y = y0.copy()
     y_end = np.empty(n_state)
-    y_trial = np.empty(n_state)
-    ps = np.zeros(PS_SIZE)
-    prev_ps = np.zeros(PS_SIZE)
-    ign = np.zeros(n_elements)
+    dy = np.empty(n_state)
+    ps = np.zeros(PS_FIXED + n_elements)
+    prev_ps = np.zeros(PS_FIXED + n_elements)
     local = np.zeros(SU_SIZE)
     summary[:] = 0.0
     t = t0
     status = STATUS_RUNNING
     row = 0
-    dy = np.empty(n_state)
-    step_nominal = prob.scalars[SC_STEP]
-    max_time = prob.scalars[SC_MAX_TIME]
-    dstate = np.zeros(prob.dstate_size)
+    step_nominal = integration.step_s
+    max_time = integration.max_time_s
+    dstate = np.zeros(problem.rigid_body.dstate_size)
     dstate[DS_NEXT_SAMPLE] = t0
+    previous = phase_model(problem, first_phase)
     for p in range(first_phase, n_phases):
-        phase = prob.phases[p]
+        phase = phase_model(problem, p)
         # Ignition times of elements lit at this boundary.
+        copy_into(prev_ps, ps)
         for e in range(n_elements):
-            if prob.burning[p, e] and (p == 0 or not prob.burning[p - 1, e]):
-                ign[e] = t
+            if burning[p, e] and (p == 0 or not burning[p - 1, e]):
+                ps[PS_IGNITION + e] = t
             elif p == first_phase and p > 0:
-                ign[e] = ign0[e]
+                ps[PS_IGNITION + e] = ign0[e]
         # Attitude at the boundary: where the previous phase's law left it.
-        prev_ps[:] = ps
         ps[PS_T_START] = t
         if p == first_phase:
-            ps[PS_THETA] = prob.scalars[SC_THETA0]
-            ps[PS_PSI] = prob.scalars[SC_PSI0]
-            derivative(prob, p, t, y, ps, ign, dy, aux, work, held)
+            ps[PS_THETA] = problem.steering.theta0_rad
+            ps[PS_PSI] = problem.steering.psi0_rad
+            derivative(dyn, phase, t, y, ps, dy, aux, work, True)
         else:
-            derivative(prob, p - 1, t, y, prev_ps, ign, dy, aux, work, held)
+            derivative(dyn, previous, t, y, prev_ps, dy, aux, work, True)
             # A closed-loop phase continues the previous *command* (the attitude lags it);
             # an open-loop phase starts from the actual attitude (continuous hand-over).
-            closed = prob.rot[RO_MODEL] == MODEL_ENHANCED and phase[PH_CLOSED_LOOP] > 0.0
+            closed = dyn.model == MODEL_ENHANCED and phase.closed_loop
             ps[PS_THETA] = aux[AX_PITCH_COMMAND] if closed else aux[AX_PITCH]
             ps[PS_PSI] = aux[AX_YAW]
         # Air-relative flight-path angle = body pitch - alpha; the ramp starts from the
@@ -398,21 +559,26 @@ def propagate(prob, y0, t0, first_phase, ign0, steps_out, phase_times, phase_ps,
         ps[PS_ALPHA0] = ps[PS_THETA] - (aux[AX_PITCH] - aux[AX_ALPHA])
         ps[PS_BETA0] = aux[AX_BETA]
         ps[PS_HEATING] = aux[AX_HEATING]
+        previous = phase
 
-        kind = int(phase[PH_END_KIND])
-        value = phase[PH_END_VALUE]
-        exclude = int(phase[PH_END_ELEMENT]) if kind == END_BURNOUT else -1
-        depletion = _depletion_limit(prob, p, t, y, ign, exclude)
-        steps = int(phase[PH_STEPS])
+        kind = table.end_kind[p]
+        value = table.end_value[p]
+        exclude = table.end_element[p] if kind == END_BURNOUT else -1
+        depletion = _depletion_limit(problem, p, t, y, ps, exclude)
+        steps = table.steps[p]
         phase_status = STATUS_RUNNING
-        if kind in (END_TIME, END_DURATION, END_BURNOUT):
+        rate = 0.0
+        event = kind >= END_HEATING_BELOW
+        if not event:
             if kind == END_TIME:
                 length = max(0.0, value - t)
             elif kind == END_DURATION:
                 length = value
             else:
-                e = int(phase[PH_END_ELEMENT])
-                length = time_to_depletion(prob.elements, e, y[6 + e], t - ign[e])
+                e = table.end_element[p]
+                length = time_to_depletion(problem.propulsion.elements, e,
+                                           y[problem.layout.propellant + e],
+                                           t - ps[PS_IGNITION + e])
                 length = max(0.0, length)
             if depletion < length - 1e-9:
                 length = depletion
@@ -421,92 +587,44 @@ def propagate(prob, y0, t0, first_phase, ign0, steps_out, phase_times, phase_ps,
                 length = max(0.0, max_time - t)
                 phase_status = STATUS_TIME_LIMIT
         else:
-            limit = min(phase[PH_MAX_DURATION], depletion, max_time - t)
-            # March at the nominal step to the step holding the sign change.
-            derivative(prob, p, t, y, ps, ign, dy, aux, work, held)
-            g0 = event_value(prob, kind, value, y, aux)
-            found = g0 >= 0.0 and kind != END_ALTITUDE
+            limit = min(table.max_duration_s[p], depletion, max_time - t)
             ps[PS_LENGTH] = limit
-            tau = 0.0
-            y_trial[:] = y
-            g_prev = g0
-            g = g0
-            h = 0.0
-            # Coarse march at the phase's own step when its count is fixed (the march only
-            # brackets the event; the refinement below makes it exact).
+            # The march only brackets the event; the phase is flown once afterwards.
             coarse = step_nominal
             if steps > 0:
-                coarse = max(step_nominal, phase[PH_MAX_DURATION] / steps)
-            while not found and tau < limit - 1e-12:
-                h = min(coarse, limit - tau)
-                rk4_step(prob, p, t + tau, y_trial, h, ps, ign, stages, auxes, work, y_end,
-                         held)
-                derivative(prob, p, t + tau + h, y_end, ps, ign, dy, aux, work, held)
-                g = event_value(prob, kind, value, y_end, aux)
-                if not _state_ok(y_end):
-                    break
-                if (g >= 0.0 and g_prev < 0.0) or (kind == END_ALTITUDE and g * g0 <= 0.0):
-                    tau += _locate_in_step(prob, p, kind, value, t + tau, y_trial, h, ps, ign,
-                                           ws, g_prev)
-                    found = True
-                    break
-                tau += h
-                y_trial[:] = y_end
-                g_prev = g
-            length = tau
+                coarse = max(step_nominal, table.max_duration_s[p] / steps)
+            found, length, rate, finite = _march_to_event(
+                dyn, integration, phase, kind, value, t, y, limit, coarse, ps, ws)
             if not found:
-                if limit == depletion:
-                    phase_status = STATUS_DEPLETED
-                elif limit == max_time - t:
-                    phase_status = STATUS_TIME_LIMIT
-                else:
-                    phase_status = STATUS_TIME_LIMIT
+                phase_status = STATUS_DEPLETED if limit == depletion else STATUS_TIME_LIMIT
         if steps <= 0:
             steps = max(1, int(np.ceil(length / step_nominal - 1e-9)))
         ps[PS_LENGTH] = length
-        if is_rigid_body(prob, p):
+        if is_rigid_body(dyn, phase):
             # 6DOF phases end on a known time (the compiler refuses state events there).
             integration_status, done, t_reached = integrate_phase_6dof(
-                prob, p, t, y, length, ps, ign, ws, y_end, local, dstate, rec_t, rec_y,
+                dyn, phase, t, y, length, ps, ws, y_end, local, dstate, rec_t, rec_y,
                 rec_aux, rec_phase, row)
             steps = done
             length = t_reached - t
         else:
-            integration_status, done = integrate_phase(prob, p, t, y, length, steps, ps, ign,
-                                                       ws, y_end, local, rec_t, rec_y, rec_aux,
-                                                       rec_phase, row)
-        if (kind >= END_HEATING_BELOW and integration_status == STATUS_RUNNING
-                and phase_status == STATUS_RUNNING and length > 0.0):
-            # Refine L so that the n-step phase ends exactly on the event: a Newton step
-            # with the event rate from the coarse march, then secant steps. The last
-            # integration is always the accepted one.
-            g_a = event_value(prob, kind, value, y_end, aux)
-            length_a = length
-            rate = (g - g_prev) / h if h > 0.0 else 0.0
-            for _ in range(MAX_REFINEMENTS):
-                if rate == 0.0 or not np.isfinite(rate):
-                    break
-                correction = -g_a / rate
-                if abs(correction) < LENGTH_TOLERANCE_S:
-                    break
-                length_b = min(max(length_a + correction, 0.0), limit)
-                ps[PS_LENGTH] = length_b
-                integration_status, done = integrate_phase(
-                    prob, p, t, y, length_b, steps, ps, ign, ws, y_end, local,
-                    rec_t, rec_y, rec_aux, rec_phase, row)
-                g_b = event_value(prob, kind, value, y_end, aux)
-                if length_b != length_a:
-                    rate = (g_b - g_a) / (length_b - length_a)
-                length_a, g_a = length_b, g_b
-                if integration_status != STATUS_RUNNING:
-                    break
-            length = length_a
-            ps[PS_LENGTH] = length
+            integration_status, done = integrate_phase(dyn, phase, t, y, length, steps, ps,
+                                                       ws, y_end, local, rec_t, rec_y,
+                                                       rec_aux, rec_phase, row)
+        if (event and integration_status == STATUS_RUNNING and phase_status == STATUS_RUNNING
+                and length > 0.0):
+            # Land exactly on the event from the phase's end (a step of ~1e-5 s).
+            moved, finite = _land_on_event(dyn, integration, phase, kind, value, t + length,
+                                           rate, ps, ws, y_end)
+            length += moved
+            _record(rec_t, rec_y, rec_aux, rec_phase, row + steps, t + length, y_end, aux, p)
+            if not finite:
+                integration_status = STATUS_DIVERGED
         for k in range(0, SU_SIZE, 2):
             if local[k] > summary[k]:
                 summary[k] = local[k]
                 summary[k + 1] = local[k + 1]
-        if is_rigid_body(prob, p):
+        if is_rigid_body(dyn, phase):
             row += done + 1
         elif integration_status != STATUS_RUNNING:
             # Stopped inside the phase: the flight ends at the last good step.
@@ -518,9 +636,8 @@ def propagate(prob, y0, t0, first_phase, ign0, steps_out, phase_times, phase_ps,
         phase_times[p, 0] = t
         phase_times[p, 1] = t + length
         phase_ps[p, :] = ps
-        phase_ign[p, :] = ign
         t = t + length
-        y[:] = y_end
+        copy_into(y, y_end)
         if integration_status != STATUS_RUNNING:
             status = integration_status
             break

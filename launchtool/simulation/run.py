@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from launchtool.config.files import LoadedMission, load_mission
-from launchtool.simulation import layout as L
+from launchtool.dynamics import channels as ch
+from launchtool.dynamics.state import PS_FIXED, PS_HEATING, PS_IGNITION, PS_PSI, PS_THETA
 from launchtool.simulation.orbit import orbit_conditions
-from launchtool.simulation.problem import CompiledProblem, ProblemInfo, compile_problem
-from launchtool.simulation.propagator import propagate
+from launchtool.simulation.problem import Problem, ProblemInfo, compile_problem
+from launchtool.simulation.propagator import STATUS_NAMES, SU_SIZE, propagate
 
 
 @dataclass
@@ -26,10 +27,10 @@ class Trajectory:
     phase_times: np.ndarray
     steps: np.ndarray
     info: ProblemInfo
+    propellant: np.ndarray  # final propellant of each element (kg)
     phase_heating: np.ndarray = field(default_factory=lambda: np.zeros(0))
     model: str = "3dof"
-    phase_ps: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    phase_ign: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    phase_ps: np.ndarray = field(default_factory=lambda: np.zeros(0))  # incl. ignition times
     history: dict[str, np.ndarray] = field(default_factory=dict)
     events: list[tuple[str, float]] = field(default_factory=list)
 
@@ -38,12 +39,17 @@ class Trajectory:
         """Propellant left in the elements burning in the last phase (NaN unless inserted)."""
         if self.status != "inserted":
             return math.nan
-        return float(sum(self.state[6 + e] for e in self.info.final_elements))
+        return self.propellant_remaining_kg
 
     @property
     def propellant_remaining_kg(self) -> float:
         """Propellant left in the last phase's burning elements, whatever the status."""
-        return float(sum(self.state[6 + e] for e in self.info.final_elements))
+        return float(sum(self.propellant[e] for e in self.info.final_elements))
+
+    @property
+    def phase_ignition_times(self) -> np.ndarray:
+        """Ignition time of each element as each phase started (s)."""
+        return self.phase_ps[:, PS_IGNITION:]
 
     def insertion(self) -> dict[str, float]:
         """Final-state insertion conditions and osculating orbital elements."""
@@ -59,11 +65,10 @@ class Trajectory:
         return math.nan
 
 
-def record_capacity(problem: CompiledProblem) -> int:
+def record_capacity(problem: Problem) -> int:
     """Rows enough for any step sizing the mission allows."""
-    step = problem.scalars[L.SC_STEP]
-    explicit = problem.phases[:, L.PH_STEPS]
-    sized = problem.scalars[L.SC_MAX_TIME] / step
+    explicit = problem.phases.steps
+    sized = problem.integration.max_time_s / problem.integration.step_s
     return int(explicit.sum() + sized + 2 * len(explicit) + 16)
 
 
@@ -77,92 +82,73 @@ class Handover:
     ignition_times: np.ndarray
 
 
-def fly(problem: CompiledProblem, info: ProblemInfo, record: bool = True,
+def start_of(problem: Problem) -> Handover:
+    """The start of a flight from liftoff (or the mission's initial state)."""
+    return Handover(problem.initial_state, 0.0, 0, np.zeros(problem.layout.n_elements))
+
+
+def fly(problem: Problem, info: ProblemInfo, record: bool = True,
         model: str = "3dof", handover: Handover | None = None) -> Trajectory:
     """Propagate the problem from its initial state (or a hand-over) and collect the
     result."""
-    n_phases = problem.phases.shape[0]
-    n_elements = problem.elements.shape[0]
+    n_phases = problem.phases.end_kind.shape[0]
+    n_elements = problem.layout.n_elements
     capacity = record_capacity(problem) if record else 0
     if record and model == "6dof":
         # The 6DOF's fine, sample-aligned steps: size the record from a first flight.
         capacity += int(fly(problem, info, record=False, model=model,
                             handover=handover).steps.sum())
-    n_state = info.y0.shape[0]
+    n_state = problem.layout.size
     steps = np.zeros(n_phases, dtype=np.int64)
     phase_times = np.full((n_phases, 2), np.nan)
-    phase_ps = np.zeros((n_phases, L.PS_SIZE))
-    phase_ign = np.zeros((n_phases, max(n_elements, 1)))[:, :n_elements].copy()
-    summary = np.zeros(L.SU_SIZE)
+    phase_ps = np.zeros((n_phases, PS_FIXED + n_elements))
+    summary = np.zeros(SU_SIZE)
     rec_t = np.zeros(capacity)
     rec_y = np.zeros((capacity, n_state))
-    rec_aux = np.zeros((capacity, L.AX_SIZE))
+    rec_aux = np.zeros((capacity, ch.AX_SIZE))
     rec_phase = np.zeros(capacity, dtype=np.int64)
-    start = handover or Handover(info.y0, 0.0, 0, np.zeros(n_elements))
+    start = handover or start_of(problem)
     status, t_end, y_end, rows = propagate(
         problem, start.state, start.time_s, start.phase, start.ignition_times, steps,
-        phase_times, phase_ps, phase_ign, summary, rec_t, rec_y, rec_aux, rec_phase,
+        phase_times, phase_ps, summary, rec_t, rec_y, rec_aux, rec_phase,
     )
+    layout = problem.layout
     trajectory = Trajectory(
-        status=L.STATUS_NAMES[status], time_s=float(t_end), state=y_end, summary=summary,
+        status=STATUS_NAMES[status], time_s=float(t_end), state=y_end, summary=summary,
         phase_times=phase_times, steps=steps, info=info,
-        phase_heating=phase_ps[:, L.PS_HEATING].copy(), model=model,
-        phase_ps=phase_ps, phase_ign=phase_ign,
+        propellant=y_end[layout.propellant:layout.propellant + n_elements].copy(),
+        phase_heating=phase_ps[:, PS_HEATING].copy(), model=model, phase_ps=phase_ps,
     )
     if record:
-        trajectory.history = build_history(rec_t[:rows], rec_y[:rows], rec_aux[:rows],
-                                           rec_phase[:rows], rotational=model != "3dof",
-                                           n_elements=n_elements)
-        if model == "6dof":
-            q0 = int(problem.six[L.SX_Q0])
-            trajectory.history["quaternion"] = rec_y[:rows, q0:q0 + 4]
-            trajectory.history["body_rates"] = rec_y[:rows, q0 + 4:q0 + 7]
-            trajectory.history["yaw_gimbal_deflection"] = rec_aux[:rows, L.AX_YAW_GIMBAL]
+        trajectory.history = build_history(problem, model, rec_t[:rows], rec_y[:rows],
+                                           rec_aux[:rows], rec_phase[:rows])
         trajectory.events = build_events(trajectory)
     return trajectory
 
 
-def build_history(t, y, aux, phase, rotational: bool = False, n_elements: int = 0
-                  ) -> dict[str, np.ndarray]:
-    """Named time histories (SI units, radians) from the recorded rows."""
-    history = {
-        "time": t,
-        "position_eci": y[:, 0:3],
-        "velocity_eci": y[:, 3:6],
-        "mass": aux[:, L.AX_MASS],
-        "propellant_remaining": y[:, 6:6 + n_elements],
-        "altitude": aux[:, L.AX_ALTITUDE],
-        "latitude": aux[:, L.AX_LATITUDE],
-        "longitude": aux[:, L.AX_LONGITUDE],
-        "velocity_ned": aux[:, L.AX_VEL_NORTH:L.AX_VEL_DOWN + 1],
-        "speed_relative": aux[:, L.AX_SPEED_RELATIVE],
-        "airspeed": aux[:, L.AX_AIRSPEED],
-        "inertial_speed": aux[:, L.AX_INERTIAL_SPEED],
-        "flight_path_angle": aux[:, L.AX_FLIGHT_PATH_ANGLE],
-        "mach": aux[:, L.AX_MACH],
-        "dynamic_pressure": aux[:, L.AX_DYNAMIC_PRESSURE],
-        "density": aux[:, L.AX_DENSITY],
-        "ambient_pressure": aux[:, L.AX_PRESSURE],
-        "alpha": aux[:, L.AX_ALPHA],
-        "alpha_total": aux[:, L.AX_ALPHA_TOTAL],
-        "sideslip": aux[:, L.AX_BETA],
-        "q_alpha": aux[:, L.AX_Q_ALPHA],
-        "heating_rate": aux[:, L.AX_HEATING],
-        "pitch_attitude": aux[:, L.AX_PITCH],
-        "yaw_attitude": aux[:, L.AX_YAW],
-        "pitch_attitude_command": aux[:, L.AX_PITCH_COMMAND],
-        "thrust": aux[:, L.AX_THRUST],
-        "phase": phase,
+def build_history(problem: Problem, model: str, t: np.ndarray, y: np.ndarray, aux: np.ndarray,
+                  phase: np.ndarray) -> dict[str, np.ndarray]:
+    """Named time histories (SI units, radians) of the recorded rows: the model's channels
+    of :data:`launchtool.dynamics.channels.CHANNELS`."""
+    layout = problem.layout
+    state_blocks = {
+        ch.FROM_POSITION: (0, 3), ch.FROM_VELOCITY: (3, 3),
+        ch.FROM_PROPELLANT: (layout.propellant, layout.n_elements),
+        ch.FROM_QUATERNION: (layout.quaternion, 4), ch.FROM_BODY_RATES: (layout.body_rates, 3),
     }
-    if rotational:
-        history["gimbal_deflection"] = aux[:, L.AX_GIMBAL]
-        history["pitch_rate"] = aux[:, L.AX_PITCH_RATE]
-        history["normal_acceleration"] = aux[:, L.AX_NORMAL_ACCEL]
-        history["mu_alpha"] = aux[:, L.AX_MU_ALPHA]
-        history["mu_c"] = aux[:, L.AX_MU_C]
-        history["normal_force_slope_per_mass"] = aux[:, L.AX_N_ALPHA_PER_MASS]
-        history["cp_ahead_of_cg"] = aux[:, L.AX_L_ALPHA]
-        history["gimbal_behind_cg"] = aux[:, L.AX_L_C]
+    history: dict[str, np.ndarray] = {}
+    for channel in ch.recorded_channels(model):
+        if channel.source == ch.FROM_TIME:
+            history[channel.name] = t
+        elif channel.source == ch.FROM_PHASE:
+            history[channel.name] = phase
+        elif channel.source == ch.FROM_AUX:
+            column = ch.AUX_INDEX[channel.name]
+            history[channel.name] = (aux[:, column] if channel.width == 1
+                                     else aux[:, column:column + channel.width])
+        else:
+            first, width = state_blocks[channel.source]
+            history[channel.name] = y[:, first:first + width]
     return history
 
 
@@ -185,7 +171,7 @@ def build_events(trajectory: Trajectory) -> list[tuple[str, float]]:
 
 def prepare(mission_path: Path, steering_path: Path | None = None, model: str = "3dof",
             command: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-            ) -> tuple[CompiledProblem, ProblemInfo, LoadedMission]:
+            ) -> tuple[Problem, ProblemInfo, LoadedMission]:
     """Load and compile a mission file for a model (3dof, enhanced, or 6dof with the
     commanded attitude history of a 3DOF run)."""
     loaded = load_mission(mission_path, steering_path)
@@ -203,21 +189,24 @@ def simulate_file(mission_path: Path, steering_path: Path | None = None,
     return fly(problem, info, record=record, model=model)
 
 
-def handover_at(trajectory: Trajectory, phase: int, n_base_state: int) -> tuple[Handover, float,
-                                                                               float]:
-    """The state where ``phase`` starts in a recorded flight, reduced to the first
-    ``n_base_state`` states (the 3DOF's), with the pitch and yaw it starts from."""
+def handover_at(trajectory: Trajectory, phase: int, problem: Problem
+                ) -> tuple[Handover, float, float]:
+    """The state where ``phase`` starts in a recorded flight, reduced to the point-mass
+    states of ``problem``'s layout, with the pitch and yaw it starts from."""
     h = trajectory.history
     rows = np.flatnonzero(h["phase"] == phase)
     if rows.size == 0:
         raise ValueError(f"the flight never reached phase {phase} ({trajectory.status})")
     row = int(rows[0])
-    state = np.concatenate([h["position_eci"][row], h["velocity_eci"][row],
-                            h["propellant_remaining"][row]])
-    state = np.concatenate([state, np.zeros(n_base_state - state.size)])
-    ignition = trajectory.phase_ign[phase].copy()
-    theta = float(trajectory.phase_ps[phase, L.PS_THETA])
-    psi = float(trajectory.phase_ps[phase, L.PS_PSI])
+    layout = problem.layout
+    state = np.zeros(layout.size)
+    state[0:3] = h["position_eci"][row]
+    state[3:6] = h["velocity_eci"][row]
+    state[layout.propellant:layout.propellant + layout.n_elements] = (
+        h["propellant_remaining"][row])
+    ignition = trajectory.phase_ignition_times[phase].copy()
+    theta = float(trajectory.phase_ps[phase, PS_THETA])
+    psi = float(trajectory.phase_ps[phase, PS_PSI])
     return Handover(state, float(h["time"][row]), phase, ignition), theta, psi
 
 

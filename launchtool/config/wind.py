@@ -1,0 +1,135 @@
+"""Launch-site wind profiles: reading and validating CSV or YAML files.
+
+A profile gives horizontal wind speed and meteorological direction (where the wind blows
+FROM, clockwise from north) against geodetic altitude. It is converted once to the north
+and east components of the air's velocity, which are interpolated linearly in altitude
+(interpolating components, not speed and direction, keeps a profile that turns through
+calm, such as a shear that reverses, continuous). Above the top the last value holds.
+The compiled lookup and its record are in :mod:`launchtool.environment.wind`.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from launchtool.config.loading import read_yaml_mapping, validate_mapping
+from launchtool.errors import InputError
+
+CSV_COLUMNS = ("altitude_m", "speed_mps", "direction_deg")
+
+
+class WindPoint(BaseModel):
+    """One row of a wind profile."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    altitude_m: float
+    speed_mps: float = Field(ge=0)
+    direction_deg: float = Field(ge=0, lt=360)
+
+
+class WindFile(BaseModel):
+    """A wind profile in YAML form."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    description: str = ""
+    profile: list[WindPoint] = Field(min_length=1)
+
+
+@dataclass(frozen=True)
+class WindProfile:
+    """A profile as flat arrays: altitude (m) and air-velocity north/east components (m/s)."""
+
+    source: str
+    altitude_m: np.ndarray
+    north_mps: np.ndarray
+    east_mps: np.ndarray
+
+    @staticmethod
+    def calm() -> WindProfile:
+        """No wind (a single zero row; lookups return zero everywhere)."""
+        zero = np.zeros(1)
+        return WindProfile("calm", zero, zero.copy(), zero.copy())
+
+
+def _from_points(path: Path, points: list[WindPoint], where: str) -> WindProfile:
+    altitude = np.array([p.altitude_m for p in points])
+    if np.any(np.diff(altitude) <= 0):
+        bad = int(np.argmax(np.diff(altitude) <= 0)) + 1
+        raise InputError(str(path), f"{where}[{bad}].altitude_m", "altitudes must increase")
+    speed = np.array([p.speed_mps for p in points])
+    direction = np.radians([p.direction_deg for p in points])
+    # Meteorological "from" direction: the air moves toward direction + 180 deg.
+    return WindProfile(
+        str(path), altitude, -speed * np.cos(direction), -speed * np.sin(direction)
+    )
+
+
+def _read_csv(path: Path) -> WindProfile:
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(str(path), "", f"cannot read file ({exc})") from None
+    rows = [
+        (n + 1, line)
+        for n, line in enumerate(lines)
+        if line.strip() and not line.startswith("#")
+    ]
+    if not rows:
+        raise InputError(str(path), "", "file is empty")
+    header_line, header = rows[0]
+    names = tuple(cell.strip() for cell in next(csv.reader([header])))
+    if names != CSV_COLUMNS:
+        raise InputError(
+            str(path),
+            f"line {header_line}",
+            f"header must be {','.join(CSV_COLUMNS)}, got {header}",
+        )
+    points = []
+    for line_no, line in rows[1:]:
+        cells = [c.strip() for c in line.split(",")]
+        if len(cells) != 3:
+            raise InputError(str(path), f"line {line_no}", "expected 3 columns")
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            raise InputError(str(path), f"line {line_no}", f"not a number in {line!r}") from None
+        if not all(math.isfinite(v) for v in values):
+            raise InputError(str(path), f"line {line_no}", "NaN or infinite value")
+        try:
+            points.append(WindPoint(**dict(zip(CSV_COLUMNS, values, strict=True))))
+        except ValueError as exc:
+            first = exc.errors()[0]  # type: ignore[attr-defined]
+            raise InputError(str(path), f"line {line_no}.{first['loc'][0]}", first["msg"]) from None
+    if not points:
+        raise InputError(str(path), "", "no data rows after the header")
+    return _from_points(path, points, "rows")
+
+
+def load_wind_profile(path: Path) -> WindProfile:
+    """Load a wind profile from CSV (``altitude_m,speed_mps,direction_deg``) or YAML."""
+    if not path.is_file():
+        raise InputError(str(path), "", "wind file not found")
+    if path.suffix.lower() in (".yaml", ".yml"):
+        model = validate_mapping(WindFile, read_yaml_mapping(path), path)
+        return _from_points(path, model.profile, "profile")
+    if path.suffix.lower() == ".csv":
+        return _read_csv(path)
+    raise InputError(str(path), "", "wind file must end in .csv, .yaml or .yml")
+
+
+def load_wind_set(directory: Path) -> list[WindProfile]:
+    """Load every profile of a wind set (a directory of CSV/YAML profiles), sorted by name."""
+    if not directory.is_dir():
+        raise InputError(str(directory), "", "wind set directory not found")
+    files = sorted(
+        p for p in directory.iterdir() if p.suffix.lower() in (".csv", ".yaml", ".yml")
+    )
+    if not files:
+        raise InputError(str(directory), "", "wind set holds no .csv or .yaml profiles")
+    return [load_wind_profile(p) for p in files]
