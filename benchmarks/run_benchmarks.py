@@ -1,11 +1,15 @@
 """Performance figures of launchtool (run by `make bench`; prints, never asserts).
 
-Targets (issue tracker): one 3DOF trajectory of heavy_185km under 10 ms on the 2-core
-machine; a cold `launchtool simulate` (numba cache warm) under 3 s.
+``--json PATH`` also writes the figures under the names the issue tracker uses (seconds or
+per-second, as the key says; ``_ms`` keys are milliseconds). ``--quick`` skips the slow
+ones (first-run compile, compare). Targets (issue 13) are printed beside each figure.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
 import statistics
 import subprocess
 import sys
@@ -16,6 +20,18 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 HEAVY = REPO / "missions" / "heavy_185km.yaml"
+TARGETS = {
+    "trajectory_3dof_ms": "<= 1.5",
+    "trajectory_enhanced_ms": "<= 1.15 x 3dof",
+    "trajectory_6dof_ms": "<= 60",
+    "batch_3dof_trajectories_per_s": ">= 1500",
+    "evaluations_per_trajectory": "<= 2000",
+    "optimize_wall_s": "<= 3",
+    "optimize_wall_loaded_s": "<= 4",
+    "cold_simulate_s": "<= 0.6",
+    "first_run_compile_s": "<= 60",
+    "compare_wall_s": "(no target)",
+}
 
 
 def median_time(function: Callable[[], object], repeats: int) -> float:
@@ -28,84 +44,120 @@ def median_time(function: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
-def bench_trajectory() -> None:
-    """One 3DOF trajectory of heavy_185km, no recording (what the optimiser pays)."""
-    from launchtool.simulation.run import fly, prepare
-
-    problem, info, _ = prepare(HEAVY)
-    fly(problem, info, record=False)  # compile / load the cache
-    seconds = median_time(lambda: fly(problem, info, record=False), 50)
-    recorded = median_time(lambda: fly(problem, info, record=True), 20)
-    trajectory = fly(problem, info, record=False)
-    print(f"3dof trajectory heavy_185km:        {seconds * 1e3:8.2f} ms  (median of 50; "
-          f"{int(trajectory.steps.sum())} RK4 steps; target < 10 ms)")
-    print(f"3dof trajectory heavy_185km, recorded: {recorded * 1e3:5.2f} ms  (median of 20)")
-    problem, info, _ = prepare(HEAVY, model="enhanced")
-    fly(problem, info, record=False, model="enhanced")
-    enhanced = median_time(lambda: fly(problem, info, record=False, model="enhanced"), 50)
-    print(f"enhanced trajectory heavy_185km:    {enhanced * 1e3:8.2f} ms  (median of 50; "
-          f"{enhanced / seconds:.2f} x the 3dof; target <= 1.5 x)")
+def cli(*args: str) -> list[str]:
+    """A launchtool command line in this interpreter."""
+    return [sys.executable, "-m", "launchtool.cli", *args]
 
 
-def bench_cold_command() -> None:
-    """Whole `launchtool simulate` process, numba cache warm."""
-    with tempfile.TemporaryDirectory() as tmp:
-        command = [sys.executable, "-m", "launchtool.cli", "simulate", str(HEAVY), "--out",
-                   str(Path(tmp) / "bench.h5")]
-        subprocess.run(command, check=True, capture_output=True)  # warm the cache
-        seconds = median_time(
-            lambda: subprocess.run(command, check=True, capture_output=True), 5
-        )
-    print(f"cold `launchtool simulate heavy_185km`: {seconds:6.2f} s  (median of 5; "
-          f"target < 3 s)")
-
-
-def bench_optimize() -> None:
-    """Whole `launchtool optimize heavy_185km` process, and the optimiser's own figures."""
-    import json
-
-    with tempfile.TemporaryDirectory() as tmp:
-        command = [sys.executable, "-m", "launchtool.cli", "optimize", str(HEAVY), "--out", tmp]
-        subprocess.run(command, check=True, capture_output=True)  # warm the cache
-        start = time.perf_counter()
-        subprocess.run(command, check=True, capture_output=True)
-        seconds = time.perf_counter() - start
-        report = json.loads((Path(tmp) / "report.json").read_text())
-    count = report["function_evaluations"]
-    print(f"`launchtool optimize heavy_185km`:   {seconds:6.2f} s whole process (target < 10 s); "
-          f"{report['iterations']} iterations, {count} trajectories, "
-          f"{count / report['wall_s']:.0f} trajectories/s inside the NLP "
-          f"({report['wall_s']:.2f} s)")
-
-
-def bench_sixdof() -> None:
-    """One 6DOF trajectory (recorded, as `simulate` and `compare` fly it), and `compare`."""
+def bench_trajectories(figures: dict[str, float]) -> None:
+    """Single unrecorded trajectories of the sample mission (what the optimiser pays)."""
     from launchtool.simulation.run import attitude_command_history, fly, prepare
 
-    enhanced = fly(*prepare(HEAVY, model="enhanced")[:2], model="enhanced")
-    command = attitude_command_history(enhanced)
+    problem, info, _ = prepare(HEAVY)
+    trajectory = fly(problem, info, record=False)  # compile / load the cache
+    figures["trajectory_3dof_ms"] = median_time(
+        lambda: fly(problem, info, record=False), 200) * 1e3
+    figures["evaluations_per_trajectory"] = trajectory.evaluations
+    figures["margin_3dof_kg"] = trajectory.propellant_margin_kg
+    problem, info, _ = prepare(HEAVY, model="enhanced")
+    fly(problem, info, record=False, model="enhanced")
+    figures["trajectory_enhanced_ms"] = median_time(
+        lambda: fly(problem, info, record=False, model="enhanced"), 200) * 1e3
+    command = attitude_command_history(fly(problem, info, model="enhanced"))
     problem, info, _ = prepare(HEAVY, model="6dof", command=command)
     fly(problem, info, record=False, model="6dof")
-    unrecorded = median_time(lambda: fly(problem, info, record=False, model="6dof"), 5)
-    recorded = median_time(lambda: fly(problem, info, record=True, model="6dof"), 3)
-    print(f"6dof trajectory heavy_185km:        {unrecorded:8.3f} s  (median of 5; recorded "
-          f"{recorded:.3f} s; target < 1 s)")
+    figures["trajectory_6dof_ms"] = median_time(
+        lambda: fly(problem, info, record=False, model="6dof"), 10) * 1e3
+
+
+def bench_batch(figures: dict[str, float]) -> None:
+    """1000 cases of the sample mission in one threaded batch (2 threads)."""
+    import numba
+    import numpy as np
+
+    from launchtool.optimize.variables import CaseBuilder, bind_variables
+    from launchtool.simulation.batch import propagate_cases
+    from launchtool.simulation.run import prepare
+
+    numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+    problem, info, _ = prepare(HEAVY)
+    bindings = bind_variables(info.mission, problem, info)
+    x0 = np.array([b.initial for b in bindings])
+    rng = np.random.default_rng(0)
+    xs = x0 * (1.0 + 0.01 * rng.standard_normal((1000, x0.size)))
+    cases = CaseBuilder(problem, info, bindings).cases(xs)
+    propagate_cases(cases[:32])  # compile / load the cache
+    seconds = median_time(lambda: propagate_cases(cases), 3)
+    figures["batch_3dof_trajectories_per_s"] = len(cases) / seconds
+
+
+def _optimize_wall() -> float:
     with tempfile.TemporaryDirectory() as tmp:
-        command_line = [sys.executable, "-m", "launchtool.cli", "compare", str(HEAVY),
-                        "--out", tmp]
-        subprocess.run(command_line, check=True, capture_output=True)  # warm the cache
+        command = cli("optimize", str(HEAVY), "--out", tmp)
+        subprocess.run(command, check=True, capture_output=True)  # warm the cache
+        return median_time(lambda: subprocess.run(command, check=True, capture_output=True),
+                           3)
+
+
+def bench_optimize(figures: dict[str, float]) -> None:
+    """Whole `launchtool optimize` process, quiet and beside a CPU-bound process."""
+    figures["optimize_wall_s"] = _optimize_wall()
+    burner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        figures["optimize_wall_loaded_s"] = _optimize_wall()
+    finally:
+        burner.kill()
+        burner.wait()
+
+
+def bench_cold_simulate(figures: dict[str, float]) -> None:
+    """Whole `launchtool simulate` process, numba cache warm."""
+    with tempfile.TemporaryDirectory() as tmp:
+        command = cli("simulate", str(HEAVY), "--out", str(Path(tmp) / "bench.h5"))
+        subprocess.run(command, check=True, capture_output=True)  # warm the cache
+        figures["cold_simulate_s"] = median_time(
+            lambda: subprocess.run(command, check=True, capture_output=True), 5)
+
+
+def bench_first_run(figures: dict[str, float]) -> None:
+    """`simulate` of the sample mission in 3DOF with an empty numba cache."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "cache")}
+        command = cli("simulate", str(HEAVY), "--out", str(Path(tmp) / "bench.h5"))
         start = time.perf_counter()
-        subprocess.run(command_line, check=True, capture_output=True)
-        seconds = time.perf_counter() - start
-    print(f"`launchtool compare heavy_185km`:    {seconds:6.2f} s whole process (target < 30 s)")
+        subprocess.run(command, check=True, capture_output=True, env=env)
+        figures["first_run_compile_s"] = time.perf_counter() - start
+
+
+def bench_compare(figures: dict[str, float]) -> None:
+    """Whole `launchtool compare` process, cache warm."""
+    with tempfile.TemporaryDirectory() as tmp:
+        command = cli("compare", str(HEAVY), "--out", tmp)
+        subprocess.run(command, check=True, capture_output=True)
+        start = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        figures["compare_wall_s"] = time.perf_counter() - start
 
 
 def main() -> None:
-    """Run every benchmark and print its figures."""
-    bench_trajectory()
-    bench_cold_command()
-    bench_optimize()
-    bench_sixdof()
+    """Run the benchmarks, print the figures and optionally write them as JSON."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--json", type=Path, help="write the figures to this file")
+    parser.add_argument("--quick", action="store_true", help="skip first-run and compare")
+    args = parser.parse_args()
+    figures: dict[str, float] = {}
+    steps = [bench_trajectories, bench_batch, bench_cold_simulate, bench_optimize]
+    if not args.quick:
+        steps += [bench_first_run, bench_compare]
+    for step in steps:
+        step(figures)
+    ratio = figures["trajectory_enhanced_ms"] / figures["trajectory_3dof_ms"]
+    figures["enhanced_to_3dof_ratio"] = ratio
+    for key, value in figures.items():
+        print(f"{key:34s} {value:12.4g}   {TARGETS.get(key, '')}")
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {args.json}")
 
 
 if __name__ == "__main__":

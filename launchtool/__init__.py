@@ -26,5 +26,9 @@ def _numba_cache_dir() -> str:
     return str(base / "launchtool" / f"numba-{digest.hexdigest()[:16]}")
 
 
-# Must be set before numba is first imported; a user's own NUMBA_CACHE_DIR wins.
+# Must be set before numba is first imported; a user's own settings win.
 os.environ.setdefault("NUMBA_CACHE_DIR", _numba_cache_dir())
+# Threaded batches use numba's workqueue layer, whose idle threads sleep on a condition
+# variable: OpenMP's spin-wait made `optimize` 3x slower beside another CPU-bound process.
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")

@@ -73,8 +73,9 @@ def norm3(a: np.ndarray) -> float:
 
 @njit(cache=True, inline="always")
 def wrap_pi(angle_rad: float) -> float:
-    """Wrap an angle to [-pi, pi)."""
-    return (angle_rad + np.pi) % (2.0 * np.pi) - np.pi
+    """Wrap an angle to [-pi, pi) (floor, not %: numba's float modulo is a library call)."""
+    shifted = angle_rad + np.pi
+    return shifted - 2.0 * np.pi * np.floor(shifted / (2.0 * np.pi)) - np.pi
 
 
 # Reference counting of arrays dominated the hot path: every call that binds a record and

@@ -95,7 +95,8 @@ def heavy_enhanced() -> dict[bool, object]:
         problem, info, _ = prepare(MISSIONS / "heavy_185km.yaml", model="enhanced")
         if not lass:
             # Force the LASS window open, as the mission option rotational.lass_enabled does.
-            problem.rot[2] = 0.0
+            problem = problem._replace(
+                pitch_loop=problem.pitch_loop._replace(lass_enabled=False))
         runs[lass] = fly(problem, info, model="enhanced")
     return runs
 
@@ -150,13 +151,13 @@ def test_enhanced_differs_from_3dof_only_through_rotation(tmp_path: Path) -> Non
     heavy_enhanced = simulate_file(MISSIONS / "heavy_185km.yaml", record=False, model="enhanced")
     assert abs(heavy_enhanced.propellant_remaining_kg - heavy_plain.propellant_remaining_kg) > 10
     problem, info, _ = prepare(MISSIONS / "heavy_185km.yaml", model="enhanced")
-    scalars = problem.scalars.copy()
-    scalars[0] = 0.05  # step small enough for RK4 at omega = 16 rad/s
+    integration = problem.integration._replace(step_s=0.05)  # RK4 at omega = 16 rad/s
     errors = []
     for stiffness in (2.0, 8.0):
-        stiff = problem._replace(gs_att=problem.gs_att * stiffness**2,
-                                 gs_rate=problem.gs_rate * stiffness,
-                                 gs_lass=problem.gs_lass * 0.0, scalars=scalars)
+        schedule = problem.pitch_loop.schedule * np.array(
+            [1.0, stiffness**2, stiffness, 0.0, 1.0])[:, None]
+        stiff = problem._replace(pitch_loop=problem.pitch_loop._replace(schedule=schedule),
+                                 integration=integration)
         stiff_run = fly(stiff, info, record=False, model="enhanced")
         errors.append(abs(stiff_run.propellant_remaining_kg
                           - heavy_plain.propellant_remaining_kg))

@@ -42,8 +42,12 @@ from launchtool.simulation.run import (
 MODELS = ("3dof", "enhanced", "6dof")
 # The upper-stage NLPs are small (a few variables, the margin flat along the constraint
 # manifold): converge them tightly so the models' margins differ by physics, not by where
-# the optimiser happened to stop.
-UPPER_STAGE_TOLERANCE = 1e-12
+# the optimiser happened to stop. SLSQP's ftol bounds both the change of the scaled
+# objective (1e-8 x margin_scale_kg = 10 mg) and the sum of the scaled constraint
+# violations (1e-8 of the target tolerances: 10 um of altitude). The evaluation noise is
+# ~1e-11 in the scaled constraints and ~1e-13 in the objective; ftol must sit well above
+# it (1e-12 does not: SLSQP then stops on its iteration limit or on noise).
+UPPER_STAGE_TOLERANCE = 1e-8
 
 
 @dataclass

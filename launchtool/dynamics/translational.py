@@ -123,7 +123,8 @@ W_SPARE = 11  # the 6DOF's two 3x3 frames (body, command) take rows 11-16
 W_HELD = 17  # the 6DOF's gimbal commands held by the zero-order hold (pitch, yaw)
 W_BODY_AIR = 18  # the 6DOF: air-relative direction in body axes
 W_RELATIVE = 19  # the 6DOF: command frame seen from the body (rows 19-21)
-WORK_ROWS = 22
+W_COUNT = 22  # [0]: derivative evaluations so far (the propagator's cost counter)
+WORK_ROWS = 23
 
 
 @njit(cache=True)
@@ -261,7 +262,7 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
     # Steering: the command, and the body axis (the command itself in the plain 3DOF).
     i_theta = layout.pitch
     command = work[W_COMMAND]
-    theta_cmd = commanded_axis(
+    theta_cmd, psi_cmd = commanded_axis(
         phase.law, t - ps[PS_T_START], ps[PS_LENGTH], ps[PS_THETA], ps[PS_PSI], ps[PS_ALPHA0],
         ps[PS_BETA0], tmp, has_air, frame, steer_table, command,
     )
@@ -286,7 +287,6 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
         # yaw stays the command (pitch plane only).
         theta = y[i_theta]
         theta_dot = y[i_theta + 1]
-        _, psi_cmd = plane_angles(command, frame, ps[PS_PSI])
         axis_from_angles(theta, psi_cmd, frame, axis)
         alpha = 0.0
         if has_air:

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_table
+from launchtool.numerics import interp_table, wrap_pi
 
 LAW_HOLD = 0
 LAW_PITCH_OVER = 1
@@ -163,10 +163,9 @@ def plane_angles(u: np.ndarray, frame: np.ndarray, psi_hint: float):
     tilted back past the vertical gets a pitch above 90 deg in the hint's plane instead of a
     yaw flipped by 180 deg. ``axis_from_angles`` of the pair gives ``u`` back."""
     _, psi = angles_from_axis(u, frame, psi_hint)
-    turn = (psi - psi_hint + np.pi) % (2.0 * np.pi) - np.pi
-    if abs(turn) > 0.5 * np.pi:
+    if abs(wrap_pi(psi - psi_hint)) > 0.5 * np.pi:
         psi = psi + np.pi
-    psi = (psi + np.pi) % (2.0 * np.pi) - np.pi
+    psi = wrap_pi(psi)
     return pitch_in_plane(u, frame, psi), psi
 
 
@@ -189,8 +188,9 @@ def commanded_axis(
     frame: np.ndarray,
     table: np.ndarray,
     out: np.ndarray,
-) -> float:
-    """Write the commanded body axis into ``out``; return the commanded pitch (rad).
+) -> tuple[float, float]:
+    """Write the commanded body axis into ``out``; return the commanded pitch and yaw (rad,
+    launch frame: ``axis_from_angles`` of the pair is ``out``).
 
     ``tau`` is the time since the phase started, ``length`` the phase's duration and
     ``table`` the steering record's attitude-table nodes.
@@ -200,29 +200,32 @@ def commanded_axis(
         ramp = tau - law.b * 0.5 * tau * tau / length if length > 0.0 else 0.0
         theta = theta_start - law.a * ramp
         axis_from_angles(theta, psi_start, frame, out)
-        return theta
+        return theta, psi_start
     if kind == LAW_PITCH_RATE:
         theta = theta_start + law.a * tau
-        axis_from_angles(theta, _start_yaw(law, psi_start) + law.b * tau, frame, out)
-        return theta
+        psi = _start_yaw(law, psi_start) + law.b * tau
+        axis_from_angles(theta, psi, frame, out)
+        return theta, psi
     if kind == LAW_LINEAR_TANGENT:
         theta = np.arctan(law.a + law.b * tau)
-        axis_from_angles(theta, _start_yaw(law, psi_start), frame, out)
-        return theta
+        psi = _start_yaw(law, psi_start)
+        axis_from_angles(theta, psi, frame, out)
+        return theta, psi
     if kind == LAW_ATTITUDE_TABLE:
         theta = interp_table(tau, table, ST_PITCH, law.table_start, law.table_count)
         psi = interp_table(tau, table, ST_YAW, law.table_start, law.table_count)
         axis_from_angles(theta, psi, frame, out)
-        return theta
+        return theta, psi
     if kind in (LAW_ZERO_ALPHA, LAW_ALPHA_RAMP) and has_airspeed:
         gamma_air, psi_air = angles_from_axis(v_air_unit, frame, psi_start)
         if kind == LAW_ZERO_ALPHA:
             out[0], out[1], out[2] = v_air_unit[0], v_air_unit[1], v_air_unit[2]
-            return gamma_air
+            return gamma_air, psi_air
         remaining = 1.0 - tau / length if length > 0.0 else 0.0
         theta = gamma_air + alpha0 * remaining
-        axis_from_angles(theta, psi_air + beta0 * remaining, frame, out)
-        return theta
+        psi = psi_air + beta0 * remaining
+        axis_from_angles(theta, psi, frame, out)
+        return theta, psi
     # LAW_HOLD, or an air-relative law with no airspeed to align with.
     axis_from_angles(theta_start, psi_start, frame, out)
-    return theta_start
+    return theta_start, psi_start

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from launchtool.config.mission import InsertionTarget
+from launchtool.config.mission import InsertionTarget, Mission
 from launchtool.config.vehicle import G0_MPS2
 from launchtool.optimize.variables import CaseBuilder, VariableBinding
 from launchtool.simulation.batch import BatchResult, propagate_cases
@@ -76,6 +76,7 @@ class TrajectoryNLP:
         self.upper = np.array([b.variable.upper for b in bindings])
         self.problem = problem
         self.builder = CaseBuilder(problem, info, bindings)
+        self.implied = implied_placards(mission, self.handover.phase)
         if freeze_steps:
             # Fix each phase's step count at the initial guess's (phases it never reached
             # keep run-time sizing).
@@ -166,7 +167,8 @@ class TrajectoryNLP:
     def scaled_values(self, evaluation: Evaluation, margin_scale_kg: float):
         """Objective (minimised), equality and inequality vectors, all O(1)."""
         eq = [r.scaled() for r in evaluation.residuals if r.kind == "eq"]
-        ineq = [r.scaled() for r in evaluation.residuals if r.kind == "ineq"]
+        ineq = [r.scaled() for r in evaluation.residuals
+                if r.kind == "ineq" and r.name not in self.implied]
         n_eq = len(insertion_residuals_names(self.target))
         if len(eq) != n_eq:  # non-finite end state: push hard but finitely
             eq = [SCALED_CLIP] * n_eq
@@ -175,6 +177,22 @@ class TrajectoryNLP:
         ineq = np.clip(np.nan_to_num(np.array(ineq, dtype=float), nan=-SCALED_CLIP),
                        -SCALED_CLIP, SCALED_CLIP)
         return -evaluation.margin_kg / margin_scale_kg, eq, ineq
+
+
+def implied_placards(mission: Mission, first_phase: int = 0) -> set[str]:
+    """Placards that every trajectory reaching them meets by construction, kept out of the
+    NLP (reports still check them): the fairing heating when the fairing is jettisoned at
+    the end of a flown phase that ends on heating at or below the placard. Its residual is
+    then the event locator's (~1e-12 of the bound, derivatives pure noise), and an
+    inequality that is always active with a noise gradient g makes SLSQP's linearisation
+    c + g d >= 0 cap the step of every variable that moves the event at ~|c / g| ~ 1e-6."""
+    bound = mission.placards.max_fairing_heating_W_m2
+    phases = mission.phases
+    p = next((p for p, ph in enumerate(phases) if mission.placards.fairing in ph.jettison), None)
+    if bound is None or p is None or p - 1 < first_phase:
+        return set()
+    threshold = phases[p - 1].end.heating_below_W_m2
+    return {"fairing_heating_W_m2"} if threshold is not None and threshold <= bound else set()
 
 
 def insertion_residuals_names(target: InsertionTarget) -> list[str]:

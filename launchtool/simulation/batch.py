@@ -1,8 +1,10 @@
 """Many trajectories at once: every case is a whole problem of its own (compiled).
 
 Cases may differ in any field of any record (steering, masses, thrust, aerodynamics, wind
-profiles of different lengths): they travel as a ``numba.typed.List`` of problems.
-Small batches run serially; large ones in threads (``parallel``), where the threads pay.
+profiles of different lengths). Small batches run serially, one compiled call per case
+(the optimiser's batches: no list to build). Large ones travel as a ``numba.typed.List``
+of problems into a threaded loop; the typed list's own methods compile once per process
+(about 2 s), which only a large batch repays.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from launchtool.simulation.problem import Problem
 from launchtool.simulation.propagator import SU_SIZE, propagate
 from launchtool.simulation.run import Handover
 
-THREADED_MIN_CASES = 16  # below this the threads' start-up costs more than they save
+THREADED_MIN_CASES = 64  # below this the typed list and threads cost more than they save
 
 
 @dataclass
@@ -50,18 +52,10 @@ def _fly_case(case, y0, t0, first_phase, ign0, k, status, t_end, y_end, summary,
         heating[k, p] = phase_ps[p, PS_HEATING]
 
 
-@njit(cache=True)
-def _serial(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, phase_times,
-            steps, heating):
-    for k in range(len(cases)):
-        _fly_case(cases[k], y0s[k], t0, first_phase, ign0, k, status, t_end, y_end, summary,
-                  phase_times, steps, heating)
-
-
 @njit(cache=True, parallel=True)
 def _threaded(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, phase_times,
               steps, heating):
-    for k in prange(len(cases)):
+    for k in prange(status.shape[0]):
         _fly_case(cases[k], y0s[k], t0, first_phase, ign0, k, status, t_end, y_end, summary,
                   phase_times, steps, heating)
 
@@ -82,16 +76,19 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
     else:
         y0s = np.repeat(start.state[None], n, axis=0)
         t0, first_phase, ign0 = start.time_s, start.phase, start.ignition_times
-    typed = List()
-    for case in cases:
-        typed.append(case)
     result = BatchResult(
         np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros((n, y0s.shape[1])),
         np.zeros((n, SU_SIZE)), np.zeros((n, n_phases, 2)),
         np.zeros((n, n_phases), dtype=np.int64), np.zeros((n, n_phases)))
-    runner = _threaded if (threads if threads is not None else n >= THREADED_MIN_CASES) \
-        else _serial
-    runner(typed, y0s, float(t0), int(first_phase), np.asarray(ign0, dtype=np.float64),
-           result.status, result.time_s, result.state, result.summary, result.phase_times,
-           result.steps, result.phase_heating)
+    outputs = (result.status, result.time_s, result.state, result.summary,
+               result.phase_times, result.steps, result.phase_heating)
+    ign0 = np.asarray(ign0, dtype=np.float64)
+    if threads if threads is not None else n >= THREADED_MIN_CASES:
+        typed = List()
+        for case in cases:
+            typed.append(case)
+        _threaded(typed, y0s, float(t0), int(first_phase), ign0, *outputs)
+    else:
+        for k, case in enumerate(cases):
+            _fly_case(case, y0s[k], float(t0), int(first_phase), ign0, k, *outputs)
     return result

@@ -56,7 +56,7 @@ from launchtool.dynamics.state import (
     PS_THETA,
     StateLayout,
 )
-from launchtool.dynamics.translational import W_HELD, WORK_ROWS, PhaseModel, evaluate
+from launchtool.dynamics.translational import W_COUNT, W_HELD, WORK_ROWS, PhaseModel, evaluate
 from launchtool.environment.atmosphere import Atmosphere
 from launchtool.environment.earth import Earth
 from launchtool.environment.wind import Wind
@@ -102,12 +102,17 @@ SU_MAX_Q = 0
 SU_T_MAX_Q = 1
 SU_MAX_Q_ALPHA = 2
 SU_T_MAX_Q_ALPHA = 3
-SU_SIZE = 4
+SU_PLACARDS = 4  # (maximum, time) pairs above
+SU_EVALUATIONS = 4  # derivative evaluations the trajectory cost
+SU_SIZE = 5
 
 IMPACT_ALTITUDE_M = -1.0  # below the ellipsoid by more than this ends the flight
 TUMBLE_ALPHA_RAD = 0.5  # 6DOF: a total angle of attack beyond ~29 deg ...
 TUMBLE_MIN_Q_PA = 1000.0  # ... with real dynamic pressure means control is lost
 LENGTH_TOLERANCE_S = 1e-10
+# A phase sized at run time brackets its event at this many nominal steps (the march only
+# brackets: the event is located on the phase's own steps afterwards).
+BRACKET_STEPS = 4
 MAX_REFINEMENTS = 12
 
 # Rows of the stage array of a workspace
@@ -166,7 +171,8 @@ def is_rigid_body(dyn: Dynamics, phase: PhaseModel) -> bool:
 @hot
 def derivative(dyn: Dynamics, phase: PhaseModel, t: float, y: np.ndarray, ps: np.ndarray,
                dy: np.ndarray, aux: np.ndarray, work: np.ndarray, full: bool):
-    """State derivative of the model that flies the phase."""
+    """State derivative of the model that flies the phase (counted in ``work[W_COUNT]``)."""
+    work[W_COUNT, 0] += 1.0
     if is_rigid_body(dyn, phase):
         evaluate_6dof(dyn.earth, dyn.atmosphere, dyn.wind, dyn.propulsion, dyn.aero,
                       dyn.mass_properties, dyn.pitch_loop, dyn.rigid_body, dyn.frame,
@@ -522,7 +528,7 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
     dy = np.empty(n_state)
     ps = np.zeros(PS_FIXED + n_elements)
     prev_ps = np.zeros(PS_FIXED + n_elements)
-    local = np.zeros(SU_SIZE)
+    local = np.zeros(SU_PLACARDS)
     summary[:] = 0.0
     t = t0
     status = STATUS_RUNNING
@@ -590,7 +596,7 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
             limit = min(table.max_duration_s[p], depletion, max_time - t)
             ps[PS_LENGTH] = limit
             # The march only brackets the event; the phase is flown once afterwards.
-            coarse = step_nominal
+            coarse = BRACKET_STEPS * step_nominal
             if steps > 0:
                 coarse = max(step_nominal, table.max_duration_s[p] / steps)
             found, length, rate, finite = _march_to_event(
@@ -620,7 +626,7 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
             _record(rec_t, rec_y, rec_aux, rec_phase, row + steps, t + length, y_end, aux, p)
             if not finite:
                 integration_status = STATUS_DIVERGED
-        for k in range(0, SU_SIZE, 2):
+        for k in range(0, SU_PLACARDS, 2):
             if local[k] > summary[k]:
                 summary[k] = local[k]
                 summary[k + 1] = local[k + 1]
@@ -648,4 +654,5 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
             status = STATUS_INSERTED
     if status == STATUS_RUNNING:
         status = STATUS_COMPLETED
+    summary[SU_EVALUATIONS] = work[W_COUNT, 0]
     return status, t, y, min(row, rec_t.shape[0])

@@ -13,7 +13,7 @@ from launchtool.dynamics import channels as ch
 from launchtool.dynamics.state import PS_FIXED, PS_HEATING, PS_IGNITION, PS_PSI, PS_THETA
 from launchtool.simulation.orbit import orbit_conditions
 from launchtool.simulation.problem import Problem, ProblemInfo, compile_problem
-from launchtool.simulation.propagator import STATUS_NAMES, SU_SIZE, propagate
+from launchtool.simulation.propagator import STATUS_NAMES, SU_EVALUATIONS, SU_SIZE, propagate
 
 
 @dataclass
@@ -45,6 +45,11 @@ class Trajectory:
     def propellant_remaining_kg(self) -> float:
         """Propellant left in the last phase's burning elements, whatever the status."""
         return float(sum(self.propellant[e] for e in self.info.final_elements))
+
+    @property
+    def evaluations(self) -> int:
+        """Derivative evaluations the trajectory cost."""
+        return int(self.summary[SU_EVALUATIONS])
 
     @property
     def phase_ignition_times(self) -> np.ndarray:

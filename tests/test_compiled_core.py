@@ -1,0 +1,166 @@
+"""The compiled core's structure: records, layering, the reference-count-free hot path,
+per-case batches and bindings.
+
+Each test states a property that a regression would break: a kernel importing the layers
+above it, the private numba option silently ignored, a batch case that differs from its
+single flight, a binding that writes something other than what the file compiles to.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from launchtool.config.wind import WindProfile
+from launchtool.dynamics import channels
+from launchtool.optimize.variables import CaseBuilder, bind_variables, steering_document
+from launchtool.simulation import propagator
+from launchtool.simulation.batch import propagate_cases
+from launchtool.simulation.bindings import apply, bind
+from launchtool.simulation.records import wind_record
+from launchtool.simulation.run import fly, prepare
+from tests.conftest import MISSIONS, REPO
+
+PACKAGE = REPO / "launchtool"
+KERNELS = ("environment", "vehicle", "guidance", "dynamics")
+HEAVY = MISSIONS / "heavy_185km.yaml"
+
+
+def _imports(path: Path) -> set[str]:
+    """Every launchtool module a source file imports (at any depth of the file)."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+    return {n for n in names if n.startswith("launchtool")}
+
+
+@pytest.mark.parametrize("package", KERNELS)
+def test_kernels_import_no_layer_above_them(package: str) -> None:
+    for source in (PACKAGE / package).rglob("*.py"):
+        for name in _imports(source):
+            layer = name.split(".")[1] if "." in name else ""
+            assert layer not in ("simulation", "config", "optimize", "compare",
+                                 "dispersions", "outputs", "cli"), f"{source}: {name}"
+
+
+def test_config_imports_no_kernel() -> None:
+    for source in (PACKAGE / "config").rglob("*.py"):
+        for name in _imports(source):
+            assert name.split(".")[1] not in KERNELS + ("simulation",), f"{source}: {name}"
+
+
+@pytest.mark.parametrize("app", ("optimize", "compare"))
+def test_apps_reach_the_engine_through_simulation(app: str) -> None:
+    for source in (PACKAGE / app).rglob("*.py"):
+        for name in _imports(source):
+            assert name.split(".")[1] not in KERNELS, f"{source}: {name}"
+
+
+def test_no_state_offsets_outside_the_layout() -> None:
+    """Offsets into the state vector come from StateLayout, not from literals."""
+    for source in PACKAGE.rglob("*.py"):
+        if source.name == "state.py":
+            continue
+        text = source.read_text(encoding="utf-8")
+        for pattern in ("[6 + ", "[8 + ", "(6 + ", "q0 + 4", "q0 + 11"):
+            assert pattern not in text, f"{source}: {pattern}"
+
+
+def test_one_channel_table_drives_history_and_units() -> None:
+    from launchtool.outputs.hdf5 import UNITS
+
+    assert set(UNITS) == {c.name for c in channels.CHANNELS}
+    problem, info, _ = prepare(HEAVY, model="enhanced")
+    history = fly(problem, info, model="enhanced").history
+    assert set(history) == {c.name for c in channels.recorded_channels("enhanced")}
+    # Aux indices are laid out without gaps or overlaps, in table order.
+    widths = [c.width for c in channels.CHANNELS if c.source == channels.FROM_AUX]
+    assert channels.AX_SIZE == sum(widths)
+
+
+def test_hot_path_is_compiled_without_reference_counting() -> None:
+    """The private `_nrt` option must still take effect: the hot functions' machine code
+    calls no NRT_incref/NRT_decref, while an ordinary compiled function that binds a record
+    does (so the check can fail)."""
+    problem, info, _ = prepare(HEAVY)
+    fly(problem, info, record=False)  # compiles (or loads) every specialisation
+    hot = [propagator.derivative, propagator.rk4_step, propagator.integrate_phase]
+    for function in hot:
+        assert function.signatures, function
+        for signature in function.signatures:
+            ir = function.inspect_llvm(signature)
+            assert "NRT_incref" not in ir and "NRT_decref" not in ir, function
+    ordinary = propagator.phase_model
+    ir = ordinary.inspect_llvm(ordinary.signatures[0])
+    assert "NRT_incref" in ir or "NRT_decref" in ir
+
+
+def test_batch_cases_differ_in_any_field_and_match_single_flights() -> None:
+    """Cases with different winds (of different lengths), payloads and steering fly in one
+    batch, serial or threaded, with the same numbers as each case flown alone."""
+    problem, info, _ = prepare(HEAVY)
+    mission = info.mission
+    calm = wind_record(WindProfile.calm())
+    shear = wind_record(WindProfile("shear", np.array([0.0, 5e3, 12e3, 20e3]),
+                                    np.array([0.0, 10.0, 40.0, 5.0]),
+                                    np.array([0.0, -5.0, 20.0, 0.0])))
+    payload = bind(mission, problem, info, "payload_mass_kg", "test", "payload")
+    rate = bind(mission, problem, info, "pitch_over.rate_deg_s", "test", "rate")
+    cases = [problem, problem._replace(wind=calm), problem._replace(wind=shear),
+             apply(problem, info, [payload], np.array([mission.payload_mass_kg + 800.0])),
+             apply(problem, info, [rate], np.array([3.2]))]
+    singles = [fly(case, info, record=False) for case in cases]
+    for threads in (False, True):
+        batch = propagate_cases(cases, threads=threads)
+        for k, single in enumerate(singles):
+            assert propagator.STATUS_NAMES[batch.status[k]] == single.status
+            assert batch.time_s[k] == single.time_s
+            assert np.array_equal(batch.state[k], single.state)
+    ends = [(s.status, s.time_s, float(s.state[0])) for s in singles]
+    assert len(set(ends)) == len(ends)  # every field change mattered
+    margins = [s.propellant_margin_kg for s in singles]
+    # 800 kg more payload costs propellant margin, of the order of the payload itself.
+    assert 200.0 < margins[0] - margins[3] < 5000.0
+
+
+def test_bindings_write_what_the_steering_file_compiles_to(tmp_path: Path) -> None:
+    """Applying x through the bindings and compiling the steering file that x writes give
+    the same flight, bit for bit (optimize reports the first, simulate replays the second)."""
+    problem, info, _ = prepare(HEAVY)
+    bindings = bind_variables(info.mission, problem, info)
+    x = np.array([b.initial for b in bindings]) * 1.07 + 0.013
+    in_memory = fly(CaseBuilder(problem, info, bindings).case(x), info, record=False)
+    steering = tmp_path / "steering.yaml"
+    steering.write_text(yaml.safe_dump(steering_document(info.mission, bindings, x)))
+    replayed = fly(*prepare(HEAVY, steering)[:2], record=False)
+    assert in_memory.status == replayed.status
+    assert in_memory.time_s == replayed.time_s
+    assert np.array_equal(in_memory.state, replayed.state)
+
+
+def test_event_phases_cost_one_flight_plus_bracketing() -> None:
+    """The insertion burn (60 equal steps after a march at max_duration / 60) is flown once:
+    the trajectory's evaluations are four per step of every phase plus the march, the
+    in-step root and the landing, not the repeated phase integrations of a secant search."""
+    problem, info, _ = prepare(HEAVY)
+    trajectory = fly(problem, info, record=False)
+    flown = int(trajectory.steps.sum())
+    march = 0
+    for p, kind in enumerate(problem.phases.end_kind):
+        if kind >= 3:  # state-event phases
+            length = trajectory.phase_times[p, 1] - trajectory.phase_times[p, 0]
+            coarse = problem.integration.step_s
+            if problem.phases.steps[p] > 0:
+                coarse = max(coarse, problem.phases.max_duration_s[p] / problem.phases.steps[p])
+            march += math.ceil(length / coarse) + 1
+    bound = 4 * flown + len(trajectory.steps) * 2 + 4 * march + 2 * 40
+    assert trajectory.evaluations <= bound
+    assert trajectory.evaluations >= 4 * flown
