@@ -7,48 +7,42 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def interp_clamped(x: float, xs: np.ndarray, ys: np.ndarray, start: int, count: int) -> float:
-    """Linear interpolation in ``xs[start:start+count]``, held constant beyond the ends.
+def bracket(x: float, table: np.ndarray, start: int, count: int):
+    """Where ``x`` falls among the abscissae ``table[0, start:start+count]``: ``(lo, hi, w)``
+    for :func:`value_at`, clamped (``lo == hi``, ``w = 0``) beyond the ends.
 
-    Tables of several configurations live back to back in one flat array, hence the
-    ``start``/``count`` window instead of slicing (slices would allocate in the hot loop).
+    Tables of several configurations live back to back in one array, hence the window
+    instead of slicing (a slice is a view to reference-count). One bracket serves every
+    row of the table at the same abscissa.
     """
-    if count == 1 or x <= xs[start]:
-        return ys[start]
+    if count == 1 or x <= table[0, start]:
+        return start, start, 0.0
     last = start + count - 1
-    if x >= xs[last]:
-        return ys[last]
+    if x >= table[0, last]:
+        return last, last, 0.0
     lo = start
     hi = last
     while hi - lo > 1:  # bisection: tables are short, but wind grids are not
-        mid = (lo + hi) // 2
-        if xs[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    w = (x - xs[lo]) / (xs[hi] - xs[lo])
-    return ys[lo] + w * (ys[hi] - ys[lo])
-
-
-@njit(cache=True, inline="always")
-def interp_table(x: float, table: np.ndarray, row: int, start: int, count: int) -> float:
-    """:func:`interp_clamped` in a 2-D table whose row 0 holds the abscissae: the value of
-    row ``row`` at ``x`` within columns ``start:start+count`` (no views, no allocation)."""
-    if count == 1 or x <= table[0, start]:
-        return table[row, start]
-    last = start + count - 1
-    if x >= table[0, last]:
-        return table[row, last]
-    lo = start
-    hi = last
-    while hi - lo > 1:
         mid = (lo + hi) // 2
         if table[0, mid] <= x:
             lo = mid
         else:
             hi = mid
-    w = (x - table[0, lo]) / (table[0, hi] - table[0, lo])
+    return lo, hi, (x - table[0, lo]) / (table[0, hi] - table[0, lo])
+
+
+@njit(cache=True, inline="always")
+def value_at(table: np.ndarray, row: int, lo: int, hi: int, w: float) -> float:
+    """Linear interpolation of row ``row`` at a :func:`bracket`."""
     return table[row, lo] + w * (table[row, hi] - table[row, lo])
+
+
+@njit(cache=True, inline="always")
+def interp_table(x: float, table: np.ndarray, row: int, start: int, count: int) -> float:
+    """Row ``row`` of a table whose row 0 holds the abscissae, linearly interpolated at
+    ``x`` within columns ``start:start+count`` and held constant beyond the ends."""
+    lo, hi, w = bracket(x, table, start, count)
+    return value_at(table, row, lo, hi, w)
 
 
 @njit(cache=True, inline="always")

@@ -66,7 +66,7 @@ from launchtool.guidance.autopilot import (
 )
 from launchtool.guidance.enhanced import PitchLoop, scheduled_coefficients
 from launchtool.guidance.steering import angles_from_axis
-from launchtool.numerics import hot, interp_table
+from launchtool.numerics import bracket, hot, value_at
 from launchtool.vehicle.aerodynamics import (
     AE_CLP,
     AE_CMQ,
@@ -301,8 +301,9 @@ def evaluate_6dof(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: 
     if rigid.has_command:
         history = rigid.command
         n_cmd = history.shape[1]
-        theta_cmd = interp_table(t, history, CMD_PITCH, 0, n_cmd)
-        psi_cmd = interp_table(t, history, CMD_YAW, 0, n_cmd)
+        lo, hi, w = bracket(t, history, 0, n_cmd)
+        theta_cmd = value_at(history, CMD_PITCH, lo, hi, w)
+        psi_cmd = value_at(history, CMD_YAW, lo, hi, w)
         cframe = work[W_SPARE + 3:W_SPARE + 6]  # rows 14-16
         command_frame(theta_cmd, psi_cmd, frame, cframe)
         e_roll, e_pitch, e_yaw = attitude_error(body, cframe,

@@ -84,9 +84,10 @@ from launchtool.guidance.enhanced import (
 )
 from launchtool.guidance.steering import (
     SteeringLaw,
-    axis_from_angles,
+    axis_and_up_normal,
     commanded_axis,
     pitch_in_plane,
+    pitch_in_plane_cs,
     plane_angles,
 )
 from launchtool.numerics import copy_into, hot, wrap_pi
@@ -287,10 +288,12 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
         # yaw stays the command (pitch plane only).
         theta = y[i_theta]
         theta_dot = y[i_theta + 1]
-        axis_from_angles(theta, psi_cmd, frame, axis)
+        cos_psi = np.cos(psi_cmd)
+        sin_psi = np.sin(psi_cmd)
+        axis_and_up_normal(theta, cos_psi, sin_psi, frame, axis, normal_up)
         alpha = 0.0
         if has_air:
-            alpha = theta - pitch_in_plane(tmp, frame, psi_cmd)
+            alpha = theta - pitch_in_plane_cs(tmp, frame, cos_psi, sin_psi)
         x_cg, inertia = cg_and_pitch_inertia(mass_properties, propellant)
         x_cp = center_of_pressure(aero, aero_set, mach)
         n_alpha = qs * cna
@@ -313,7 +316,6 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
         if loop.thrust_side_force:
             # A nose-up deflection pushes the tail down: the side force is -T sin(delta)
             # along the up-normal, and the axial thrust T cos(delta).
-            axis_from_angles(theta + 0.5 * np.pi, psi_cmd, frame, normal_up)
             side = -thrust * np.sin(delta)
             thrust_axial = thrust * np.cos(delta)
         else:

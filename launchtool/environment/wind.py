@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_table
+from launchtool.numerics import bracket, value_at
 
 # Rows of Wind.table
 WIND_ALTITUDE = 0
@@ -37,5 +37,5 @@ def wind_north_east(wind: Wind, altitude_m: float):
     """Air velocity (north, east) in m/s at a geodetic altitude."""
     table = wind.table
     n = table.shape[1]
-    return (interp_table(altitude_m, table, WIND_NORTH, 0, n),
-            interp_table(altitude_m, table, WIND_EAST, 0, n))
+    lo, hi, w = bracket(altitude_m, table, 0, n)
+    return value_at(table, WIND_NORTH, lo, hi, w), value_at(table, WIND_EAST, lo, hi, w)

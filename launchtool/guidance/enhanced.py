@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_table
+from launchtool.numerics import bracket, value_at
 
 MIN_LOOP_DENOMINATOR = 0.05  # 1 + K4 K3 dA/d(delta) below this: the LASS loop is ill-posed
 
@@ -84,12 +84,13 @@ def scheduled_coefficients(loop: PitchLoop, t: float):
     LASS switch applied to g3)."""
     table = loop.schedule
     n = table.shape[1]
-    g1 = interp_table(t, table, GS_ATTITUDE, 0, n)
-    g2 = interp_table(t, table, GS_RATE, 0, n)
-    g3 = interp_table(t, table, GS_LASS, 0, n)
+    lo, hi, w = bracket(t, table, 0, n)
+    g1 = value_at(table, GS_ATTITUDE, lo, hi, w)
+    g2 = value_at(table, GS_RATE, lo, hi, w)
+    g3 = value_at(table, GS_LASS, lo, hi, w)
     g3 *= (1.0 if loop.lass_enabled else 0.0) * lass_factor(
         t, loop.lass_close_s, loop.lass_open_s, loop.lass_ramp_s)
-    g4 = interp_table(t, table, GS_FORWARD, 0, n)
+    g4 = value_at(table, GS_FORWARD, lo, hi, w)
     return g1, g2, g3, g4
 
 

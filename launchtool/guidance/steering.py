@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_table, wrap_pi
+from launchtool.numerics import bracket, value_at, wrap_pi
 
 LAW_HOLD = 0
 LAW_PITCH_OVER = 1
@@ -133,6 +133,22 @@ def axis_from_angles(theta: float, psi: float, frame: np.ndarray, out: np.ndarra
 
 
 @njit(cache=True, inline="always")
+def axis_and_up_normal(theta: float, cos_psi: float, sin_psi: float, frame: np.ndarray,
+                       axis: np.ndarray, normal: np.ndarray):
+    """Body axis (as :func:`axis_from_angles`) and its up-normal, the axis pitched up by
+    90 deg, from one set of trigonometric calls (``cos_psi``, ``sin_psi`` of the yaw)."""
+    ct = np.cos(theta)
+    st = np.sin(theta)
+    b = ct * cos_psi
+    c = ct * sin_psi
+    nb = -st * cos_psi
+    nc = -st * sin_psi
+    for i in range(3):
+        axis[i] = st * frame[0, i] + b * frame[1, i] + c * frame[2, i]
+        normal[i] = ct * frame[0, i] + nb * frame[1, i] + nc * frame[2, i]
+
+
+@njit(cache=True, inline="always")
 def angles_from_axis(u: np.ndarray, frame: np.ndarray, psi_if_vertical: float):
     """Launch-frame pitch and yaw of a unit vector (yaw kept when the vector is vertical)."""
     up = u[0] * frame[0, 0] + u[1] * frame[0, 1] + u[2] * frame[0, 2]
@@ -149,8 +165,13 @@ def pitch_in_plane(u: np.ndarray, frame: np.ndarray, psi: float) -> float:
     """Signed elevation of ``u`` in the vertical plane of heading ``psi`` (launch frame):
     past the vertical it keeps growing beyond 90 deg instead of folding back, so a body or
     a relative wind tilted backwards has the right sign of angle of attack."""
+    return pitch_in_plane_cs(u, frame, np.cos(psi), np.sin(psi))
+
+
+@njit(cache=True, inline="always")
+def pitch_in_plane_cs(u: np.ndarray, frame: np.ndarray, c: float, s: float) -> float:
+    """:func:`pitch_in_plane` for a heading given by its cosine ``c`` and sine ``s``."""
     up = u[0] * frame[0, 0] + u[1] * frame[0, 1] + u[2] * frame[0, 2]
-    c, s = np.cos(psi), np.sin(psi)
     along = 0.0
     for i in range(3):
         along += u[i] * (c * frame[1, i] + s * frame[2, i])
@@ -212,8 +233,9 @@ def commanded_axis(
         axis_from_angles(theta, psi, frame, out)
         return theta, psi
     if kind == LAW_ATTITUDE_TABLE:
-        theta = interp_table(tau, table, ST_PITCH, law.table_start, law.table_count)
-        psi = interp_table(tau, table, ST_YAW, law.table_start, law.table_count)
+        lo, hi, w = bracket(tau, table, law.table_start, law.table_count)
+        theta = value_at(table, ST_PITCH, lo, hi, w)
+        psi = value_at(table, ST_YAW, lo, hi, w)
         axis_from_angles(theta, psi, frame, out)
         return theta, psi
     if kind in (LAW_ZERO_ALPHA, LAW_ALPHA_RAMP) and has_airspeed:

@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_table
+from launchtool.numerics import bracket, interp_table, value_at
 
 # Columns of Aero.sets
 AE_START = 0  # first column of the set's curves
@@ -79,9 +79,9 @@ def aero_coefficients(aero: Aero, set_index: int, mach: float, powered: bool):
     start = int(aero.sets[set_index, AE_START])
     count = int(aero.sets[set_index, AE_COUNT])
     curves = aero.curves
-    ca = interp_table(mach, curves, AC_CA_ON if powered else AC_CA_OFF, start, count)
-    cna = interp_table(mach, curves, AC_CNA, start, count)
-    return ca, cna
+    lo, hi, w = bracket(mach, curves, start, count)
+    ca = value_at(curves, AC_CA_ON if powered else AC_CA_OFF, lo, hi, w)
+    return ca, value_at(curves, AC_CNA, lo, hi, w)
 
 
 @njit(cache=True, inline="always")

@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_table
+from launchtool.numerics import bracket, value_at
 
 # Rows of MassProperties.table
 MP_PROPELLANT = 0  # propellant on board (kg), increasing
@@ -41,10 +41,9 @@ def mass_properties_at(mass: MassProperties, propellant_kg: float):
     """``(x_cg, I_yy, I_xx, I_zz)`` for the propellant on board."""
     table = mass.table
     n = table.shape[1]
-    return (interp_table(propellant_kg, table, MP_XCG, 0, n),
-            interp_table(propellant_kg, table, MP_IYY, 0, n),
-            interp_table(propellant_kg, table, MP_IXX, 0, n),
-            interp_table(propellant_kg, table, MP_IZZ, 0, n))
+    lo, hi, w = bracket(propellant_kg, table, 0, n)
+    return (value_at(table, MP_XCG, lo, hi, w), value_at(table, MP_IYY, lo, hi, w),
+            value_at(table, MP_IXX, lo, hi, w), value_at(table, MP_IZZ, lo, hi, w))
 
 
 @njit(cache=True, inline="always")
@@ -52,5 +51,5 @@ def cg_and_pitch_inertia(mass: MassProperties, propellant_kg: float):
     """``(x_cg, I_yy)`` for the propellant on board (the enhanced 3DOF's pitch plane)."""
     table = mass.table
     n = table.shape[1]
-    return (interp_table(propellant_kg, table, MP_XCG, 0, n),
-            interp_table(propellant_kg, table, MP_IYY, 0, n))
+    lo, hi, w = bracket(propellant_kg, table, 0, n)
+    return value_at(table, MP_XCG, lo, hi, w), value_at(table, MP_IYY, lo, hi, w)

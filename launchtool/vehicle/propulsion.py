@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import interp_table
+from launchtool.numerics import bracket, value_at
 
 # Columns of Propulsion.elements
 EL_KIND = 0  # KIND_LIQUID or KIND_SOLID
@@ -105,8 +105,9 @@ def element_thrust_and_flow(elements: np.ndarray, curves: np.ndarray, e: int,
             return 0.0, 0.0
         start = int(elements[e, EL_TAB_START])
         count = int(elements[e, EL_TAB_COUNT])
-        vac = interp_table(tau, curves, CURVE_THRUST, start, count)
-        mdot = interp_table(tau, curves, CURVE_MDOT, start, count)
+        lo, hi, w = bracket(tau, curves, start, count)
+        vac = value_at(curves, CURVE_THRUST, lo, hi, w)
+        mdot = value_at(curves, CURVE_MDOT, lo, hi, w)
     else:
         vac = elements[e, EL_THRUST_VAC]
         mdot = elements[e, EL_MDOT]
