@@ -159,16 +159,27 @@ def compare(
     document = write_compare_reports(outcome, out_dir)
     comparison_plots(trajectories, outcome.window_s, out_dir)
     for model, values in document["models"].items():
+        margin = values["propellant_margin_kg"]
         typer.echo(f"{model:>9}: {values['status']}, propellant margin "
-                   f"{values['propellant_margin_kg']:.1f} kg")
+                   f"{'n/a' if margin is None else f'{margin:.1f}'} kg"
+                   f"{'' if values['converged'] else ' (NOT converged)'}")
     component = document["margin_component_kg"]
-    typer.echo(f"margin component: 3dof-6dof {component['3dof_vs_6dof']:+.1f} kg, "
-               f"enhanced-6dof {component['enhanced_vs_6dof']:+.1f} kg")
+
+    def signed(value: float | None) -> str:
+        return "n/a" if value is None else f"{value:+.1f}"
+
+    typer.echo(f"margin component: 3dof-6dof {signed(component['3dof_vs_6dof'])} kg, "
+               f"enhanced-6dof {signed(component['enhanced_vs_6dof'])} kg")
     metrics = document["first_stage"]
     typer.echo(f"first-stage attitude RMS vs 6dof: 3dof "
                f"{metrics['attitude_rms_deg']['3dof_vs_6dof']:.3f} deg, enhanced "
                f"{metrics['attitude_rms_deg']['enhanced_vs_6dof']:.3f} deg")
     typer.echo(f"  report: {out_dir / 'compare.md'}")
+    verdict = {True: "met", False: "NOT met", None: "no verdict"}[document["claim_met"]]
+    typer.echo(f"paper's claim: {verdict} ({document['claim_reason']})")
+    if document["claim_met"] is None:
+        console.print(f"[red]error: {document['claim_reason']}[/red]")
+        raise typer.Exit(1)
 
 
 @app.command()

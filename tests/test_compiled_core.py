@@ -83,7 +83,7 @@ def test_one_channel_table_drives_history_and_units() -> None:
     assert set(history) == {c.name for c in channels.recorded_channels("enhanced")}
     # Aux indices are laid out without gaps or overlaps, in table order.
     widths = [c.width for c in channels.CHANNELS if c.source == channels.FROM_AUX]
-    assert channels.AX_SIZE == sum(widths)
+    assert sum(widths) == channels.AX_SIZE
 
 
 def test_hot_path_is_compiled_without_reference_counting() -> None:

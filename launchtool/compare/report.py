@@ -37,6 +37,8 @@ def compare_document(outcome: CompareOutcome) -> dict[str, Any]:
             "max_dynamic_pressure_Pa": float(t.summary[0]),
             "max_q_alpha_Pa_rad": float(t.summary[2]),
             "upper_stage_optimizer_converged": bool(run.upper.success) if run.upper else None,
+            "upper_stage_optimizer_message": run.upper.message if run.upper else None,
+            "converged": run.converged,
             "steering_file": run.steering_path.name,
         }
     first_stage = {k: {p: finite_or_none(v) for p, v in pair.items()}
@@ -54,9 +56,27 @@ def compare_document(outcome: CompareOutcome) -> dict[str, Any]:
         "margin_component_kg": component,
         "enhanced_closeness_ratio": {k: (None if v is None or math.isinf(v) else v)
                                      for k, v in ratios.items()},
-        "claim_met": all(v is not None and v >= CLAIM_RATIO
-                         for k, v in ratios.items() if k != "max_abs_alpha_deg"),
+        **claim(outcome, ratios),
     }
+
+
+def claim(outcome: CompareOutcome, ratios: dict[str, float | None]) -> dict[str, Any]:
+    """The paper's claim, or no verdict at all when a model's margin is not an optimum."""
+    unconverged = [m for m in MODELS if not outcome.runs[m].converged]
+    if unconverged:
+        reasons = "; ".join(
+            f"{m}: {outcome.runs[m].upper.message if outcome.runs[m].upper else 'no run'}"
+            f" (status {outcome.runs[m].trajectory.status})" for m in unconverged)
+        return {"claim_met": None,
+                "claim_reason": "no verdict: the upper-stage re-optimisation did not converge "
+                                f"for {', '.join(unconverged)} ({reasons}); its margin is not "
+                                "an optimum, so the margin component is not a result"}
+    checked = {k: v for k, v in ratios.items() if k != "max_abs_alpha_deg"}
+    met = all(v is not None and v >= CLAIM_RATIO for v in checked.values())
+    short = [k for k, v in checked.items() if v is None or v < CLAIM_RATIO]
+    return {"claim_met": met,
+            "claim_reason": (f"every ratio is at least {CLAIM_RATIO:g}" if met else
+                             f"below {CLAIM_RATIO:g}: {', '.join(short)}")}
 
 
 def compare_markdown(document: dict[str, Any]) -> str:
@@ -100,9 +120,10 @@ def compare_markdown(document: dict[str, Any]) -> str:
                  "-" if ratio is None else f"{ratio:.1f}x"])
     lines.append(markdown_table(["quantity", "3dof vs 6dof", "enhanced vs 6dof",
                                  "enhanced closer by"], rows))
-    verdict = "met" if document["claim_met"] else "NOT met"
+    verdict = {True: "met", False: "NOT met", None: "no verdict"}[document["claim_met"]]
     lines += ["", f"The paper's claim (enhanced at least {CLAIM_RATIO:g}x closer to the 6DOF "
-              f"in attitude RMS, alpha RMS and margin component): **{verdict}**.", "",
+              f"in attitude RMS, alpha RMS and margin component): **{verdict}** "
+              f"({document['claim_reason']}).", "",
               "Plots: `pitch_attitude.png`, `alpha.png`, `q_alpha.png`, `gimbal.png`, "
               "`attitude_difference.png`. Time histories: `compare.h5` (`/3dof`, `/enhanced`, "
               "`/6dof`)."]

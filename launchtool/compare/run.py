@@ -22,7 +22,7 @@ from launchtool.config.loading import read_yaml_mapping
 from launchtool.errors import InputError
 from launchtool.optimize.driver import OptimizationResult, ProgressCallback, optimize
 from launchtool.optimize.nlp import TrajectoryNLP
-from launchtool.optimize.run import check_optimisable, run_optimize
+from launchtool.optimize.run import check_optimisable, run_optimize, trajectory_residuals
 from launchtool.optimize.variables import (
     CaseBuilder,
     VariableBinding,
@@ -58,6 +58,7 @@ class ModelRun:
     trajectory: Trajectory
     upper: OptimizationResult | None
     steering_path: Path
+    converged: bool = True  # the re-optimisation converged and its flight meets the target
 
 
 @dataclass
@@ -197,7 +198,10 @@ def run_compare(mission_path: Path, out_dir: Path, steering_path: Path | None = 
         result, upper = _reoptimise_upper_stage(plan, first[model], phase, path)
         problem, info = plan.problem(model, command if model == "6dof" else None)
         problem = CaseBuilder(problem, info, upper).case(result.x)
-        runs[model] = ModelRun(model, fly(problem, info, model=model), result, path)
+        trajectory = fly(problem, info, model=model)
+        converged = (result.success and trajectory.status == "inserted"
+                     and all(r.satisfied for r in trajectory_residuals(trajectory)))
+        runs[model] = ModelRun(model, trajectory, result, path, converged)
     mission = loaded.mission
     start = next((float(first["3dof"].phase_times[p, 0])
                   for p, ph in enumerate(mission.phases)

@@ -26,6 +26,8 @@ class OptimizationResult:
     wall_s: float
     evaluation: Evaluation
     initial: Evaluation
+    optimality: float = math.nan  # first-order optimality at x (scaled units, see kkt_residual)
+    active: list[str] | None = None  # constraints and bounds active at x
 
 
 ProgressCallback = Callable[[int, float, float], None]
@@ -130,6 +132,7 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
                           options={"maxiter": settings.max_iterations,
                                    "gtol": settings.tolerance, "xtol": settings.tolerance})
         iterations = int(result.nit)
+    optimality, active = kkt_residual(cache, result.x, bounds)
     cache.at(result.x)
     final = cache.evaluation
     assert final is not None
@@ -137,7 +140,49 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
         x=nlp.full_x(result.x), success=bool(result.success), message=str(result.message),
         iterations=iterations, trajectories=nlp.counters.trajectories,
         wall_s=time.perf_counter() - start, evaluation=final, initial=initial,
+        optimality=optimality, active=active,
     )
+
+
+ACTIVE_TOLERANCE = 1e-6  # scaled: a constraint or bound this close is treated as active
+
+
+def kkt_residual(cache: _Cache, z: np.ndarray, bounds: Bounds) -> tuple[float, list[str]]:
+    """First-order optimality at ``z``: the largest component, over the variables not at a
+    bound, of the gradient of the Lagrangian ``grad f - J_active^T lambda``, with least-squares
+    multipliers of the equalities and the active inequalities (scaled units: objective
+    ``-margin / margin_scale_kg``, variables ``x / scale``). An inequality whose multiplier
+    comes out negative is not holding the optimum and is dropped. Near 0 at a KKT point; a
+    stalled run leaves it of the order of the gradient itself. Returns it and the names of
+    the active constraints and bounds."""
+    grad_f, jac_eq, jac_ineq = cache.gradients(z)
+    _, eq, ineq = cache.at(z)
+    at_bound = (np.abs(z - bounds.lb) < ACTIVE_TOLERANCE) | (
+        np.abs(z - bounds.ub) < ACTIVE_TOLERANCE)
+    free = ~at_bound
+    active_ineq = np.flatnonzero(np.asarray(ineq) < ACTIVE_TOLERANCE)
+    names_eq = [r.name for r in cache.evaluation.residuals if r.kind == "eq"]
+    names_ineq = [r.name for r in cache.evaluation.residuals
+                  if r.kind == "ineq" and r.name not in cache.nlp.implied]
+    for _ in range(len(active_ineq) + 1):
+        rows = [jac_eq] + ([jac_ineq[active_ineq]] if active_ineq.size else [])
+        jac = np.vstack(rows) if rows else np.zeros((0, z.size))
+        jac_free = jac[:, free]
+        if jac_free.size:
+            multipliers, *_ = np.linalg.lstsq(jac_free.T, grad_f[free], rcond=None)
+        else:
+            multipliers = np.zeros(jac.shape[0])
+        ineq_multipliers = multipliers[len(eq):]
+        if not np.any(ineq_multipliers < 0.0):
+            break
+        active_ineq = active_ineq[ineq_multipliers >= 0.0]
+    lagrangian = grad_f[free] - (jac_free.T @ multipliers if jac_free.size else 0.0)
+    value = float(np.max(np.abs(lagrangian))) if lagrangian.size else 0.0
+    names = names_eq + [names_ineq[i] for i in active_ineq]
+    nlp = cache.nlp
+    names += [f"bound of {nlp.bindings[nlp.free[j]].variable.name}"
+              for j in np.flatnonzero(at_bound)]
+    return value, names
 
 
 def worst_violation(evaluation: Evaluation) -> float:

@@ -32,6 +32,10 @@ def report_document(outcome: OptimizeOutcome) -> dict[str, Any]:
         "optimizer": settings.optimizer.method,
         "optimizer_message": result.message,
         "iterations": result.iterations,
+        "first_order_optimality": finite_or_none(result.optimality),
+        "first_order_optimality_note": "largest gradient component of the Lagrangian over "
+        "the free scaled variables (objective -margin/margin_scale_kg); near 0 at a KKT point",
+        "active_constraints": result.active,
         "function_evaluations": result.trajectories,
         "wall_s": result.wall_s,
         "propellant_margin_kg": finite_or_none(final.propellant_margin_kg),
@@ -70,7 +74,9 @@ def report_markdown(document: dict[str, Any], extra: str = "") -> str:
         "",
         f"**{verdict}** ({document['optimizer']}: {document['optimizer_message']}); "
         f"{document['iterations']} iterations, {document['function_evaluations']} "
-        f"trajectories, {document['wall_s']:.2f} s.",
+        f"trajectories, {document['wall_s']:.2f} s. First-order optimality (largest "
+        f"scaled Lagrangian gradient component, near 0 at an optimum): "
+        f"{fmt(document['first_order_optimality'], 3)}.",
         "",
         f"Propellant margin at insertion: **{fmt(margin, 1)} kg** "
         f"(initial guess: {fmt(initial, 1)} kg, {document['initial_status']}).",
