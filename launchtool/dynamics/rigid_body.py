@@ -137,7 +137,7 @@ def no_rigid_body(n_blocks: int, block_columns: int) -> RigidBody:
 N_SENSOR_BLOCKS = 3  # attitude, rate, LASS: analog (s) or digital (w); forward is digital
 
 
-@njit(cache=True, inline="always")
+@hot
 def quaternion_to_dcm(q0: float, q1: float, q2: float, q3: float, out: np.ndarray):
     """Rotation matrix body -> ECI of a unit quaternion (scalar first)."""
     out[0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
@@ -185,7 +185,7 @@ def dcm_to_quaternion(m: np.ndarray) -> np.ndarray:
     return q
 
 
-@njit(cache=True, inline="always")
+@hot
 def command_frame(theta: float, psi: float, frame: np.ndarray, out: np.ndarray):
     """Commanded body axes (columns x, y, z in ECI) for launch-frame pitch and yaw: x along
     the commanded axis, y horizontal to its right, z = x cross y (zero roll)."""
@@ -201,7 +201,7 @@ def command_frame(theta: float, psi: float, frame: np.ndarray, out: np.ndarray):
     out[2, 2] = out[0, 0] * out[1, 1] - out[1, 0] * out[0, 1]
 
 
-@njit(cache=True, inline="always")
+@hot
 def attitude_error(body: np.ndarray, command: np.ndarray, r: np.ndarray):
     """Rotation vector (body axes) taking the body frame onto the command frame: the
     autopilot's attitude errors (roll, pitch, yaw), exact for any angle (``r`` is 3x3

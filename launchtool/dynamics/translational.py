@@ -128,7 +128,7 @@ W_COUNT = 22  # [0]: derivative evaluations so far (the propagator's cost counte
 WORK_ROWS = 23
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rotate_to_eci(vec_ecef: np.ndarray, c: float, s: float, out: np.ndarray):
     x, y = vec_ecef[0], vec_ecef[1]
     out[0] = c * x - s * y
@@ -136,7 +136,7 @@ def _rotate_to_eci(vec_ecef: np.ndarray, c: float, s: float, out: np.ndarray):
     out[2] = vec_ecef[2]
 
 
-@njit(cache=True, inline="always")
+@hot
 def air_data(earth: Earth, atmosphere: Atmosphere, wind: Wind, frame: np.ndarray, t: float,
              y: np.ndarray, work: np.ndarray):
     """Geodetic position, local NED axes (ECI, in ``work``), Earth- and air-relative velocity
@@ -191,7 +191,7 @@ def air_data(earth: Earth, atmosphere: Atmosphere, wind: Wind, frame: np.ndarray
     return sl, cl, so, co, h, airspeed, has_air, pressure, density, mach, qbar
 
 
-@njit(cache=True, inline="always")
+@hot
 def common_aux(y: np.ndarray, work: np.ndarray, axis: np.ndarray, frame: np.ndarray,
                psi_hint: float, has_air: bool, sl: float, cl: float, so: float, co: float,
                h: float, airspeed: float, density: float, pressure: float, mach: float,

@@ -18,7 +18,8 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+
+from launchtool.numerics import hot
 
 BLOCK_KIND_S = 0
 BLOCK_KIND_W = 1
@@ -99,7 +100,7 @@ def delay_samples(computational_delay_s: float, sample_rate_hz: float) -> int:
     return int(math.ceil(computational_delay_s * sample_rate_hz - 1e-9))
 
 
-@njit(cache=True, inline="always")
+@hot
 def block_output(table, flat, b: int, state: np.ndarray, offset: int, u: float) -> float:
     """y = C x + D u of block ``b`` whose states start at ``state[offset]``."""
     n = table[b, BK_ORDER]
@@ -110,7 +111,7 @@ def block_output(table, flat, b: int, state: np.ndarray, offset: int, u: float) 
     return out
 
 
-@njit(cache=True, inline="always")
+@hot
 def block_derivative(table, flat, b: int, state: np.ndarray, offset: int, u: float,
                      out: np.ndarray, out_offset: int):
     """x' = A x + B u (continuous block) into ``out[out_offset:]``."""
@@ -124,7 +125,7 @@ def block_derivative(table, flat, b: int, state: np.ndarray, offset: int, u: flo
         out[out_offset + i] = acc
 
 
-@njit(cache=True, inline="always")
+@hot
 def block_step(table, flat, b: int, state: np.ndarray, offset: int, u: float,
                scratch: np.ndarray) -> float:
     """One sample of a discrete block: returns y_k and advances x_{k+1} = A x_k + B u_k."""

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import bracket, value_at, wrap_pi
+from launchtool.numerics import bracket, hot, value_at, wrap_pi
 
 LAW_HOLD = 0
 LAW_PITCH_OVER = 1
@@ -113,7 +113,7 @@ def compile_steering(frame: np.ndarray, laws: list[LawSpec], theta0_rad: float,
                     float(psi0_rad))
 
 
-@njit(cache=True, inline="always")
+@hot
 def law_of(steering: Steering, p: int) -> SteeringLaw:
     """Phase ``p``'s law as scalars."""
     row = steering.parameters
@@ -178,7 +178,7 @@ def pitch_in_plane_cs(u: np.ndarray, frame: np.ndarray, c: float, s: float) -> f
     return np.arctan2(up, along)
 
 
-@njit(cache=True, inline="always")
+@hot
 def plane_angles(u: np.ndarray, frame: np.ndarray, psi_hint: float):
     """Pitch and yaw of ``u`` with the yaw kept within 90 deg of ``psi_hint``: a vector
     tilted back past the vertical gets a pitch above 90 deg in the hint's plane instead of a
@@ -195,7 +195,7 @@ def _start_yaw(law: SteeringLaw, psi_start: float) -> float:
     return law.yaw_rad if law.yaw_given else psi_start
 
 
-@njit(cache=True, inline="always")
+@hot
 def commanded_axis(
     law: SteeringLaw,
     tau: float,

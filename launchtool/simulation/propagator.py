@@ -300,7 +300,7 @@ def integrate_phase(dyn, phase, t0, y0, length, n, ps, ws, y_out, local_summary,
     return STATUS_RUNNING, n
 
 
-@njit(cache=True, inline="always")
+@hot
 def _normalise_rigid_body(dyn: Dynamics, y: np.ndarray):
     """Keep the quaternion unit and the actuator inside its rate and position limits."""
     q0 = dyn.layout.quaternion

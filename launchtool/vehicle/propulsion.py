@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import bracket, value_at
+from launchtool.numerics import bracket, hot, value_at
 
 # Columns of Propulsion.elements
 EL_KIND = 0  # KIND_LIQUID or KIND_SOLID
@@ -137,7 +137,7 @@ class PhaseStack(NamedTuple):
 MAX_ELEMENTS = 62  # bits of a mask
 
 
-@njit(cache=True, inline="always")
+@hot
 def phase_stack(propulsion: Propulsion, p: int) -> PhaseStack:
     """Phase ``p``'s configuration as masks."""
     burning = 0
@@ -150,7 +150,7 @@ def phase_stack(propulsion: Propulsion, p: int) -> PhaseStack:
     return PhaseStack(burning, attached, propulsion.inert_mass_kg[p])
 
 
-@njit(cache=True, inline="always")
+@hot
 def mass_and_thrust(propulsion: Propulsion, stack: PhaseStack, t: float,
                     propellant: np.ndarray, first: int, ignition: np.ndarray,
                     ignition_first: int, pressure_Pa: float, dy: np.ndarray):
