@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -99,7 +100,8 @@ def optimize(
                       "(in tolerances)")
 
         def progress(iteration: int, margin_kg: float, worst: float) -> None:
-            console.print(f"  {iteration:4d}  {margin_kg:12.1f} kg  {worst:10.3g}")
+            shown = "n/a" if math.isnan(margin_kg) else f"{margin_kg:.1f}"
+            console.print(f"  {iteration:4d}  {shown:>12} kg  {worst:10.3g}")
 
         outcome = run_optimize(mission, out_dir, model=model, progress=progress)
         extra_json, extra_markdown = {}, ""
@@ -116,8 +118,8 @@ def optimize(
     initial = document["initial_propellant_margin_kg"]
     typer.echo(
         f"{'converged' if outcome.converged else 'NOT converged'}: propellant margin "
-        f"{margin if margin is None else round(margin, 1)} kg (initial guess "
-        f"{initial if initial is None else round(initial, 1)} kg), "
+        f"{'n/a' if margin is None else round(margin, 1)} kg (initial guess "
+        f"{'n/a' if initial is None else round(initial, 1)} kg), "
         f"{document['iterations']} iterations, {document['function_evaluations']} "
         f"trajectories, {document['wall_s']:.2f} s"
     )

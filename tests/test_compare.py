@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+import yaml
 
-from tests.conftest import MISSIONS, run_cli
+from tests.conftest import MISSIONS, REPO, run_cli
 
 
 @pytest.fixture(scope="module")
@@ -90,3 +92,36 @@ def test_optimize_refuses_6dof(tmp_path: Path) -> None:
                      "--out", str(tmp_path))
     assert result.returncode == 2
     assert "6dof" in result.stderr
+
+
+def test_readme_states_the_current_compare_margins(compare_run) -> None:
+    """The README's compare example is what the code gives now (within 1 kg)."""
+    _, out = compare_run
+    report = json.loads((out / "compare.json").read_text())
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    for model, values in report["models"].items():
+        stated = re.findall(rf"^ *{model}: inserted, propellant margin ([0-9.]+) kg", readme,
+                            flags=re.M)
+        assert stated, model
+        assert abs(float(stated[0]) - values["propellant_margin_kg"]) < 1.0, model
+
+
+def test_no_verdict_from_a_non_converged_reoptimisation(tmp_path: Path,
+                                                        mission_copy: Path) -> None:
+    """One SLSQP iteration cannot converge the upper stage: compare must not state the
+    claim on those margins (claim_met null, the reason written out, exit 1)."""
+    mission = mission_copy / "heavy_185km.yaml"
+    data = yaml.safe_load(mission.read_text())
+    data["optimization"]["optimizer"]["max_iterations"] = 1
+    mission.write_text(yaml.safe_dump(data, sort_keys=False))
+    steering = tmp_path / "steering.yaml"
+    steering.write_text("mission: heavy_185km\nphases: {}\n")
+    out = tmp_path / "out"
+    result = run_cli("compare", str(mission), "--steering", str(steering), "--out", str(out))
+    assert result.returncode == 1, result.stderr
+    report = json.loads((out / "compare.json").read_text())
+    assert report["claim_met"] is None
+    assert "did not converge" in report["claim_reason"]
+    assert not all(m["converged"] for m in report["models"].values())
+    assert "no verdict" in (out / "compare.md").read_text()
+    assert "error:" in result.stderr

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import h5py
@@ -11,11 +12,11 @@ import pytest
 import yaml
 from scipy.optimize import least_squares, minimize_scalar
 
-from launchtool.optimize.driver import optimize
+from launchtool.optimize.driver import explain, optimize
 from launchtool.optimize.nlp import TrajectoryNLP
 from launchtool.optimize.variables import bind_variables
 from launchtool.simulation.run import prepare
-from tests.conftest import MISSIONS, run_cli
+from tests.conftest import MISSIONS, REPO, run_cli
 
 DATA = Path(__file__).parent / "data" / "optimize"
 
@@ -131,6 +132,10 @@ def test_optimize_heavy_converges(heavy_optimize) -> None:
     assert set(report["variables"]) == {
         "x1_pitch_over_rate", "srm_late_pitch_rate", "core1_ignition_pitch_rate",
         "core1_fairing_pitch_rate", "core1_pitch_rate", "core2_pitch_rate"}
+    # A converged optimum is a KKT point: the scaled Lagrangian gradient is ~0 (a stalled
+    # run leaves it of the order of the objective's gradient, ~1).
+    assert report["first_order_optimality"] < 1e-4
+    assert {"altitude_m", "flight_path_angle_deg"} <= set(report["active_constraints"])
     markdown = (out / "report.md").read_text()
     assert "converged" in markdown and "Margin gained" in markdown
     with h5py.File(out / "trajectory.h5") as h5:
@@ -186,3 +191,41 @@ def test_optimize_bad_variable_target(tmp_path: Path, mission_copy: Path) -> Non
     line = result.stderr.strip()
     assert "optimization.variables[1].target" in line and "rate_deg_s" in line
     assert not (tmp_path / "o").exists()
+
+
+def test_readme_states_the_current_optimum(heavy_optimize) -> None:
+    """The README's optimize example is what the code gives now (within 1 kg)."""
+    _, out = heavy_optimize
+    report = json.loads((out / "report.json").read_text())
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    stated = [float(v) for v in re.findall(r"converged: propellant margin ([0-9.]+) kg", readme)]
+    assert stated, "the README quotes no optimize result"
+    for value in stated:
+        assert abs(value - report["propellant_margin_kg"]) < 1.0
+
+
+def test_infeasible_target_stops_early_with_the_reason(tmp_path: Path, mission_copy: Path) -> None:
+    """Due east from 28.6 deg N the orbit's inclination cannot go below the latitude, and no
+    variable here turns the plane: the optimiser must say so within 30 iterations."""
+    mission = mission_copy / "heavy_185km.yaml"
+    data = yaml.safe_load(mission.read_text())
+    data["target"]["inclination_deg"] = 20.0
+    data["target"]["tolerances"]["inclination_deg"] = 0.1
+    mission.write_text(yaml.safe_dump(data, sort_keys=False))
+    result = run_cli("optimize", str(mission), "--out", str(tmp_path))
+    assert result.returncode == 1, result.stderr
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["converged"] is False
+    assert report["iterations"] <= 30
+    assert report["optimizer_message"].startswith("infeasible")
+    assert "inclination_deg" in report["optimizer_message"]
+    assert report["propellant_margin_kg"] is None  # not a result
+    assert "n/a" in result.stdout
+    assert "None" not in result.stdout + result.stderr
+
+
+def test_scipy_stopping_messages_are_explained() -> None:
+    text = explain("Singular matrix C in LSQ subproblem", ["altitude_m"])
+    assert "linearly dependent" in text and "altitude_m" in text and "[scipy:" in text
+    assert "line search" in explain("Positive directional derivative for linesearch")
+    assert explain("something new") == "something new"

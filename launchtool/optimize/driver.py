@@ -97,6 +97,8 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
     def objective_grad(z: np.ndarray) -> np.ndarray:
         return cache.gradients(z)[0].reshape(-1)
 
+    best = [math.inf, 0]  # smallest worst-violation so far, and the iteration it was reached
+
     def report(z: np.ndarray, *_: object) -> None:
         iteration[0] += 1
         _, eq, ineq = cache.at(z)
@@ -105,7 +107,13 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
         worst = worst_violation(evaluation)
         nlp.counters.history.append((iteration[0], evaluation.margin_kg, worst))
         if progress is not None:
-            progress(iteration[0], evaluation.margin_kg, worst)
+            # A failed flight's margin is a surrogate, not a margin: shown as n/a.
+            shown = evaluation.margin_kg if evaluation.status == "inserted" else math.nan
+            progress(iteration[0], shown, worst)
+        if worst < best[0] * (1.0 - STALL_IMPROVEMENT):
+            best[0], best[1] = worst, iteration[0]
+        elif best[0] > 1.0 and iteration[0] - best[1] >= STALL_ITERATIONS:
+            raise _InfeasibleError(z.copy(), iteration[0])
 
     constraints: list[object] = []
     if settings.method == "SLSQP":
@@ -115,11 +123,14 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
         if n_ineq:
             constraints.append({"type": "ineq", "fun": lambda z: cache.at(z)[2],
                                 "jac": lambda z: cache.gradients(z)[2]})
-        result = minimize(objective, z0, jac=objective_grad, method="SLSQP", bounds=bounds,
-                          constraints=constraints, callback=report,
-                          options={"maxiter": settings.max_iterations,
-                                   "ftol": settings.tolerance})
-        iterations = int(result.nit)
+        try:
+            result = minimize(objective, z0, jac=objective_grad, method="SLSQP",
+                              bounds=bounds, constraints=constraints, callback=report,
+                              options={"maxiter": settings.max_iterations,
+                                       "ftol": settings.tolerance})
+            iterations = int(result.nit)
+        except _InfeasibleError as stop:
+            return _infeasible_result(nlp, cache, stop, bounds, start, initial)
     else:
         if n_eq:
             constraints.append(NonlinearConstraint(lambda z: cache.at(z)[1], 0.0, 0.0,
@@ -133,15 +144,96 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
                                    "gtol": settings.tolerance, "xtol": settings.tolerance})
         iterations = int(result.nit)
     optimality, active = kkt_residual(cache, result.x, bounds)
+    message = str(result.message)
+    if not result.success:
+        message = explain(message, insensitive_constraints(cache, result.x))
     cache.at(result.x)
     final = cache.evaluation
     assert final is not None
     return OptimizationResult(
-        x=nlp.full_x(result.x), success=bool(result.success), message=str(result.message),
+        x=nlp.full_x(result.x), success=bool(result.success), message=message,
         iterations=iterations, trajectories=nlp.counters.trajectories,
         wall_s=time.perf_counter() - start, evaluation=final, initial=initial,
         optimality=optimality, active=active,
     )
+
+
+# Never within one tolerance, and no better for this many iterations (by this fraction):
+# the target is out of reach of the variables.
+STALL_ITERATIONS = 20
+STALL_IMPROVEMENT = 0.01
+
+
+class _InfeasibleError(Exception):
+    """Raised from the iteration callback to stop an optimisation that cannot get feasible."""
+
+    def __init__(self, z: np.ndarray, iteration: int):
+        super().__init__("infeasible")
+        self.z = z
+        self.iteration = iteration
+
+
+def _infeasible_result(nlp: TrajectoryNLP, cache: _Cache, stop: _InfeasibleError, bounds: Bounds,
+                       start: float, initial: Evaluation) -> OptimizationResult:
+    """The closest approach of a stalled run, stated as infeasible."""
+    cache.at(stop.z)
+    evaluation = cache.evaluation
+    assert evaluation is not None
+    worst = sorted(((abs(r.error) if r.kind == "eq" else r.error) / r.tolerance, r.name, r)
+                   for r in evaluation.residuals)[-3:]
+    missed = ", ".join(f"{name} off by {r.error:+.4g} ({ratio:.3g} tolerances)"
+                       for ratio, name, r in reversed(worst) if ratio > 1.0)
+    at_bound = [nlp.bindings[nlp.free[j]].variable.name for j in np.flatnonzero(
+        (np.abs(stop.z - bounds.lb) < ACTIVE_TOLERANCE)
+        | (np.abs(stop.z - bounds.ub) < ACTIVE_TOLERANCE))]
+    message = (f"infeasible: the vehicle cannot reach the target with these variables "
+               f"(no progress in {STALL_ITERATIONS} iterations); closest approach at "
+               f"iteration {stop.iteration}: {missed or 'status ' + evaluation.status}"
+               + (f"; variables at their bounds: {', '.join(at_bound)}" if at_bound else ""))
+    return OptimizationResult(
+        x=nlp.full_x(stop.z), success=False, message=message, iterations=stop.iteration,
+        trajectories=nlp.counters.trajectories, wall_s=time.perf_counter() - start,
+        evaluation=evaluation, initial=initial, optimality=math.nan, active=at_bound)
+
+
+SCIPY_MESSAGES = {
+    "Singular matrix C in LSQ subproblem": (
+        "the constraints' derivatives are linearly dependent or zero here{rows}: the "
+        "target over-determines the variables, or the guess is so far off that a "
+        "condition no longer responds to them; start from a guess that reaches orbit, or "
+        "drop a redundant target condition"),
+    "Positive directional derivative for linesearch": (
+        "the line search found no step that improves margin and constraints together: the "
+        "functions are noisy or non-smooth near this point (a phase switching on or off, a "
+        "flight that fails nearby); check the trajectory at the last point"),
+    "Inequality constraints incompatible": (
+        "the placards and bounds cannot all be met in the linearised problem; loosen a "
+        "placard or widen a variable's bounds"),
+    "Iteration limit reached": (
+        "the iteration limit was reached before convergence; raise "
+        "optimization.optimizer.max_iterations or start closer"),
+    "Positive directional derivative in linesearch": (
+        "the line search found no step that improves margin and constraints together"),
+}
+
+
+def explain(message: str, zero_rows: list[str] | None = None) -> str:
+    """scipy's stopping message in a planner's words (the original kept in brackets)."""
+    for key, text in SCIPY_MESSAGES.items():
+        if key in message:
+            rows = f" ({', '.join(zero_rows)} barely respond to any variable)" if zero_rows \
+                else ""
+            return f"{text.format(rows=rows)} [scipy: {message}]"
+    return message
+
+
+def insensitive_constraints(cache: _Cache, z: np.ndarray) -> list[str]:
+    """Names of the equality constraints whose gradient row is (nearly) zero at ``z``."""
+    _, jac_eq, _ = cache.gradients(z)
+    names = [r.name for r in cache.evaluation.residuals if r.kind == "eq"]
+    scale = max(float(np.max(np.abs(jac_eq))) if jac_eq.size else 0.0, 1e-300)
+    return [names[i] for i, row in enumerate(jac_eq)
+            if i < len(names) and float(np.max(np.abs(row))) < 1e-8 * scale]
 
 
 ACTIVE_TOLERANCE = 1e-6  # scaled: a constraint or bound this close is treated as active

@@ -33,7 +33,14 @@ from launchtool.simulation.targets import (
     target_fields,
 )
 
-SCALED_CLIP = 1e3  # keep failed trajectories' constraint values finite and moderate
+SCALED_CLIP = 1e3  # tolerances: far violations are compressed smoothly beyond this
+
+
+def soft_clip(values: np.ndarray) -> np.ndarray:
+    """``C asinh(v / C)``: the identity near zero, logarithmic beyond ``C`` tolerances. A
+    hard clip would give a far-off constraint a zero gradient row (SLSQP then stops on
+    "Singular matrix C"); this keeps every row's slope positive."""
+    return SCALED_CLIP * np.arcsinh(values / SCALED_CLIP)
 
 
 @dataclass
@@ -60,8 +67,14 @@ class TrajectoryNLP:
     """J(x) and c(x) of a mission, evaluated in parallel batches."""
 
     def __init__(self, problem: Problem, info: ProblemInfo, bindings: list[VariableBinding],
-                 freeze_steps: bool = True, handover: Handover | None = None):
+                 freeze_steps: bool = True, handover: Handover | None = None,
+                 continuation: bool = True):
         self.info = info
+        if continuation:
+            # The final stage burns on past an empty tank: the margin continues smoothly
+            # below zero (see Integration.burn_past_depletion).
+            problem = problem._replace(
+                integration=problem.integration._replace(burn_past_depletion=True))
         self.handover = handover or start_of(problem)
         self.bindings = bindings
         self.counters = Counters()
@@ -172,10 +185,10 @@ class TrajectoryNLP:
         n_eq = len(insertion_residuals_names(self.target))
         if len(eq) != n_eq:  # non-finite end state: push hard but finitely
             eq = [SCALED_CLIP] * n_eq
-        eq = np.clip(np.nan_to_num(np.array(eq, dtype=float), nan=SCALED_CLIP),
-                     -SCALED_CLIP, SCALED_CLIP)
-        ineq = np.clip(np.nan_to_num(np.array(ineq, dtype=float), nan=-SCALED_CLIP),
-                       -SCALED_CLIP, SCALED_CLIP)
+        eq = soft_clip(np.nan_to_num(np.array(eq, dtype=float), nan=SCALED_CLIP,
+                                     posinf=1e12, neginf=-1e12))
+        ineq = soft_clip(np.nan_to_num(np.array(ineq, dtype=float), nan=-SCALED_CLIP,
+                                       posinf=1e12, neginf=-1e12))
         return -evaluation.margin_kg / margin_scale_kg, eq, ineq
 
 

@@ -38,7 +38,10 @@ def report_document(outcome: OptimizeOutcome) -> dict[str, Any]:
         "active_constraints": result.active,
         "function_evaluations": result.trajectories,
         "wall_s": result.wall_s,
-        "propellant_margin_kg": finite_or_none(final.propellant_margin_kg),
+        # A figure from a non-converged optimisation is not a result.
+        "propellant_margin_kg": finite_or_none(final.propellant_margin_kg)
+        if outcome.converged else None,
+        "last_point_propellant_remaining_kg": finite_or_none(final.propellant_remaining_kg),
         "initial_propellant_margin_kg": finite_or_none(initial_margin),
         "initial_status": outcome.initial.status,
         "variables": {b.variable.name: float(x) for b, x in zip(outcome.bindings, result.x,

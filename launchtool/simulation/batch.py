@@ -55,7 +55,8 @@ def _fly_case(case, y0, t0, first_phase, ign0, k, status, t_end, y_end, summary,
 @njit(cache=True, parallel=True)
 def _threaded(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, phase_times,
               steps, heating):
-    for k in prange(status.shape[0]):
+    for i in prange(status.shape[0]):
+        k = np.int64(i)  # prange counts unsigned; the typed list indexes signed
         _fly_case(cases[k], y0s[k], t0, first_phase, ign0, k, status, t_end, y_end, summary,
                   phase_times, steps, heating)
 

@@ -51,6 +51,10 @@ class Integration(NamedTuple):
     target_speed_mps: float  # <= 0: local circular speed
     cutoff_on_energy: bool  # cut off on specific energy (orbit size fixed), else on speed
     target_energy_J_kg: float
+    # The optimiser's continuation: liquid engines of the insertion phase burn on past an
+    # empty tank (negative propellant), so the margin runs smoothly through zero instead of
+    # switching to a surrogate with stationary points of its own. Never for a real flight.
+    burn_past_depletion: bool = False
 
 
 class PhaseSequence(NamedTuple):

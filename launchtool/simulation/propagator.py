@@ -75,7 +75,13 @@ from launchtool.simulation.phases import (
 )
 from launchtool.vehicle.aerodynamics import Aero
 from launchtool.vehicle.mass_properties import MassProperties
-from launchtool.vehicle.propulsion import Propulsion, phase_stack, time_to_depletion
+from launchtool.vehicle.propulsion import (
+    EL_KIND,
+    KIND_LIQUID,
+    Propulsion,
+    phase_stack,
+    time_to_depletion,
+)
 
 # Trajectory status
 STATUS_RUNNING = 0
@@ -373,7 +379,11 @@ def _depletion_limit(problem, p, t, y, ps, exclude):
     elements = problem.propulsion.elements
     first = problem.layout.propellant
     limit = np.inf
+    past = problem.integration.burn_past_depletion and (
+        problem.phases.end_kind[p] == END_INSERTION)
     for e in range(elements.shape[0]):
+        if past and elements[e, EL_KIND] == KIND_LIQUID:
+            continue
         if problem.propulsion.burning[p, e] and problem.propulsion.attached[p, e] and (
                 e != exclude):
             limit = min(limit, time_to_depletion(elements, e, y[first + e],
