@@ -67,7 +67,7 @@ def bench_trajectories(figures: dict[str, float]) -> None:
     problem, info, _ = prepare(HEAVY, model="6dof", command=command)
     fly(problem, info, record=False, model="6dof")
     figures["trajectory_6dof_ms"] = median_time(
-        lambda: fly(problem, info, record=False, model="6dof"), 10) * 1e3
+        lambda: fly(problem, info, record=False, model="6dof"), 30) * 1e3
 
 
 def bench_batch(figures: dict[str, float]) -> None:

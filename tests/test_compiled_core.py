@@ -147,7 +147,7 @@ def test_bindings_write_what_the_steering_file_compiles_to(tmp_path: Path) -> No
 
 
 def test_event_phases_cost_one_flight_plus_bracketing() -> None:
-    """The insertion burn (60 equal steps after a march at max_duration / 60) is flown once:
+    """The insertion burn (60 equal steps after a march at 4 max_duration / 60) is flown once:
     the trajectory's evaluations are four per step of every phase plus the march, the
     in-step root and the landing, not the repeated phase integrations of a secant search."""
     problem, info, _ = prepare(HEAVY)
@@ -157,9 +157,10 @@ def test_event_phases_cost_one_flight_plus_bracketing() -> None:
     for p, kind in enumerate(problem.phases.end_kind):
         if kind >= 3:  # state-event phases
             length = trajectory.phase_times[p, 1] - trajectory.phase_times[p, 0]
-            coarse = problem.integration.step_s
+            coarse = 4 * problem.integration.step_s
             if problem.phases.steps[p] > 0:
-                coarse = max(coarse, problem.phases.max_duration_s[p] / problem.phases.steps[p])
+                coarse = 4 * max(problem.integration.step_s,
+                                 problem.phases.max_duration_s[p] / problem.phases.steps[p])
             march += math.ceil(length / coarse) + 1
     bound = 4 * flown + len(trajectory.steps) * 2 + 4 * march + 2 * 40
     assert trajectory.evaluations <= bound

@@ -15,7 +15,7 @@ from scipy.optimize import least_squares, minimize_scalar
 from launchtool.optimize.driver import explain, optimize
 from launchtool.optimize.nlp import TrajectoryNLP
 from launchtool.optimize.variables import bind_variables
-from launchtool.simulation.run import prepare
+from launchtool.simulation.run import fly, prepare
 from tests.conftest import MISSIONS, REPO, run_cli
 
 DATA = Path(__file__).parent / "data" / "optimize"
@@ -229,3 +229,58 @@ def test_scipy_stopping_messages_are_explained() -> None:
     assert "linearly dependent" in text and "altitude_m" in text and "[scipy:" in text
     assert "line search" in explain("Positive directional derivative for linesearch")
     assert explain("something new") == "something new"
+
+
+def _quadratic_misfit(k: np.ndarray, values: np.ndarray) -> float:
+    """Largest deviation of ``values`` from the least-squares quadratic in ``k``."""
+    fit = np.polyval(np.polyfit(k, values, 2), k)
+    return float(np.max(np.abs(values - fit)))
+
+
+def test_margin_and_constraints_have_no_kinks_across_the_optimum(heavy_optimize) -> None:
+    """41 points per variable across the sample optimum, +-20 finite-difference steps:
+    margin, altitude and flight-path angle lie on smooth curves to within the evaluation
+    noise (a kink large enough to mislead the forward differences would leave ~1e-6 kg)."""
+    _, out = heavy_optimize
+    report = json.loads((out / "report.json").read_text())
+    nlp = make_nlp(MISSIONS / "heavy_185km.yaml")
+    names = [b.variable.name for b in nlp.bindings]
+    x_opt = np.array([report["variables"][name] for name in names])
+    settings = nlp.info.mission.optimization.optimizer
+    k = np.arange(-20, 21, dtype=float)
+    for j in nlp.free:
+        h = settings.finite_difference_step * max(1.0, abs(x_opt[j] / nlp.scale[j])) * (
+            nlp.scale[j])
+        xs = np.repeat(x_opt[None], k.size, axis=0)
+        xs[:, j] += k * h
+        evaluations = nlp.evaluate(xs)
+        assert all(e.status == "inserted" for e in evaluations)
+        margin = np.array([e.margin_kg for e in evaluations])
+        altitude = np.array([e.conditions["altitude_m"] for e in evaluations])
+        gamma = np.array([e.conditions["flight_path_angle_deg"] for e in evaluations])
+        assert _quadratic_misfit(k, margin) < 1e-6, names[j]  # kg
+        assert _quadratic_misfit(k, altitude) < 1e-4, names[j]  # m
+        assert _quadratic_misfit(k, gamma) < 1e-8, names[j]  # deg
+
+
+def test_margin_continues_smoothly_through_zero() -> None:
+    """Inside the NLP the final stage may burn past an empty tank: adding payload takes the
+    margin from positive to negative along one smooth curve (no switch of surrogate)."""
+    from launchtool.simulation.bindings import apply, bind
+
+    nlp = make_nlp(MISSIONS / "heavy_185km.yaml")
+    problem, info = nlp.problem, nlp.info
+    payload = bind(info.mission, problem, info, "payload_mass_kg", "test", "payload")
+    base = info.mission.payload_mass_kg
+    extra = np.linspace(0.0, 8000.0, 9)  # kg of payload: the 3096 kg margin runs out
+    margins = []
+    for added in extra:
+        case = apply(problem, info, [payload], np.array([base + added]))
+        trajectory = fly(case, info, record=False)
+        assert trajectory.status == "inserted"
+        margins.append(trajectory.propellant_margin_kg)
+    margins = np.array(margins)
+    assert margins[0] > 0.0 > margins[-1]
+    assert np.all(np.diff(margins) < 0.0)
+    # Smooth through zero: second differences stay small and of one sign pattern.
+    assert _quadratic_misfit(extra, margins) < 0.02 * (margins[0] - margins[-1])

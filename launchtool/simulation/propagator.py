@@ -6,7 +6,8 @@ burnout of an element) takes that length directly. A phase that ends at a state 
 (heating threshold, altitude, insertion) is found in three moves, none of which
 re-integrates the phase:
 
-1. a march at the bracketing step (the nominal step, or ``max_duration / steps``) finds the
+1. a march at the bracketing step (four nominal steps, or four of ``max_duration / steps``)
+   finds the
    step in which the event function changes sign; the derivative at each step's end is the
    next step's first stage, so the march costs four evaluations a step;
 2. the root inside that step comes from the step's own data: the cubic Hermite interpolant
@@ -116,8 +117,8 @@ IMPACT_ALTITUDE_M = -1.0  # below the ellipsoid by more than this ends the fligh
 TUMBLE_ALPHA_RAD = 0.5  # 6DOF: a total angle of attack beyond ~29 deg ...
 TUMBLE_MIN_Q_PA = 1000.0  # ... with real dynamic pressure means control is lost
 LENGTH_TOLERANCE_S = 1e-10
-# A phase sized at run time brackets its event at this many nominal steps (the march only
-# brackets: the event is located on the phase's own steps afterwards).
+# The march brackets a state event at this many of the phase's steps (the nominal step, or
+# max_duration / steps): it only brackets, the event is located on the phase's own steps.
 BRACKET_STEPS = 4
 MAX_REFINEMENTS = 12
 
@@ -608,7 +609,7 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
             # The march only brackets the event; the phase is flown once afterwards.
             coarse = BRACKET_STEPS * step_nominal
             if steps > 0:
-                coarse = max(step_nominal, table.max_duration_s[p] / steps)
+                coarse = BRACKET_STEPS * max(step_nominal, table.max_duration_s[p] / steps)
             found, length, rate, finite = _march_to_event(
                 dyn, integration, phase, kind, value, t, y, limit, coarse, ps, ws)
             if not found:
