@@ -82,9 +82,10 @@ def wrap_pi(angle_rad: float) -> float:
 REFCOUNT_FREE = True
 
 
+HOT_OPTIONS = {"_nrt": False} if REFCOUNT_FREE else {}
+
+
 def hot(function):
     """``njit(cache=True)`` for a hot-path function that allocates nothing: compiled without
     reference counting (see :data:`REFCOUNT_FREE`)."""
-    if REFCOUNT_FREE:
-        return njit(cache=True, _nrt=False)(function)
-    return njit(cache=True)(function)
+    return njit(cache=True, **HOT_OPTIONS)(function)

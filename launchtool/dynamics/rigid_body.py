@@ -127,11 +127,17 @@ def compile_rigid_body(autopilot: bool, ideal_actuator: bool, period_s: float, s
                      np.ascontiguousarray(table, dtype=np.float64))
 
 
-def no_rigid_body(n_blocks: int, block_columns: int) -> RigidBody:
-    """Stand-in for the point-mass models (never read)."""
-    return compile_rigid_body(False, True, 1.0, 1, 1.0, 1.0, 1.0, 0.0, 0.0, 0, 0, 0,
-                              np.zeros((n_blocks, block_columns), dtype=np.int64),
-                              np.zeros(1), None)
+class NoRigidBody(NamedTuple):
+    """What the point-mass models carry instead of a :class:`RigidBody`. Being another type,
+    it lets the propagator leave the whole 6DOF uncompiled for them (half the compile time
+    of a first 3DOF run)."""
+
+    dstate_size: int
+
+
+def no_rigid_body() -> NoRigidBody:
+    """Stand-in for the point-mass models."""
+    return NoRigidBody(DS_HEADER)
 
 
 N_SENSOR_BLOCKS = 3  # attitude, rate, LASS: analog (s) or digital (w); forward is digital

@@ -15,13 +15,12 @@ import numpy as np
 from launchtool.config.mission import Mission
 from launchtool.config.vehicle import Vehicle
 from launchtool.config.wind import WindProfile
-from launchtool.dynamics.rigid_body import RigidBody, no_rigid_body
+from launchtool.dynamics.rigid_body import NoRigidBody, RigidBody, no_rigid_body
 from launchtool.dynamics.state import MODEL_NAMES, StateLayout, state_layout
 from launchtool.environment.atmosphere import Atmosphere, air_at
 from launchtool.environment.earth import Earth, gravity_of
 from launchtool.environment.wind import Wind
 from launchtool.errors import InputError
-from launchtool.guidance.autopilot import BK_SIZE, N_BLOCKS
 from launchtool.guidance.enhanced import PitchLoop
 from launchtool.guidance.steering import Steering
 from launchtool.simulation import records
@@ -44,7 +43,7 @@ class Problem(NamedTuple):
     mass_properties: MassProperties
     steering: Steering
     pitch_loop: PitchLoop
-    rigid_body: RigidBody
+    rigid_body: RigidBody | NoRigidBody  # NoRigidBody: the 6DOF is not compiled at all
     phases: PhaseTable
     integration: Integration
     initial_state: np.ndarray
@@ -113,7 +112,7 @@ def compile_problem(
     n_elements = len(vehicle.elements)
     layout = state_layout(n_elements)
     autopilot = vehicle.autopilot if model != "3dof" else None
-    rigid = no_rigid_body(N_BLOCKS, BK_SIZE)
+    rigid: RigidBody | NoRigidBody = no_rigid_body()
     if six:
         rigid, n_filters = records.rigid_body_record(mission, autopilot, layout.filters, command)
         if command is None and autopilot is not None:

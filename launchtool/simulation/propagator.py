@@ -27,6 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from launchtool.dynamics.channels import (
     AX_ALPHA,
@@ -42,7 +43,12 @@ from launchtool.dynamics.channels import (
     AX_SIZE,
     AX_YAW,
 )
-from launchtool.dynamics.rigid_body import RigidBody, autopilot_sample, evaluate_6dof
+from launchtool.dynamics.rigid_body import (
+    NoRigidBody,
+    RigidBody,
+    autopilot_sample,
+    evaluate_6dof,
+)
 from launchtool.dynamics.state import (
     MODEL_6DOF,
     MODEL_ENHANCED,
@@ -64,7 +70,7 @@ from launchtool.environment.wind import Wind
 from launchtool.guidance.autopilot import DS_NEXT_SAMPLE
 from launchtool.guidance.enhanced import PitchLoop
 from launchtool.guidance.steering import law_of
-from launchtool.numerics import copy_into, hot
+from launchtool.numerics import HOT_OPTIONS, copy_into, hot
 from launchtool.simulation.phases import (
     END_ALTITUDE,
     END_BURNOUT,
@@ -141,7 +147,7 @@ class Dynamics(NamedTuple):
     frame: np.ndarray
     steer_table: np.ndarray
     pitch_loop: PitchLoop
-    rigid_body: RigidBody
+    rigid_body: RigidBody | NoRigidBody
 
 
 @njit(cache=True)
@@ -175,15 +181,35 @@ def is_rigid_body(dyn: Dynamics, phase: PhaseModel) -> bool:
     return dyn.model == MODEL_6DOF and phase.closed_loop
 
 
+def _carries_rigid_body(dyn) -> bool:
+    """At compile time: does this Dynamics type carry a RigidBody (not NoRigidBody)?"""
+    field_type = dyn.types[dyn.fields.index("rigid_body")]
+    return getattr(field_type, "instance_class", None) is not NoRigidBody
+
+
+def rigid_body_derivative(dyn, phase, t, y, ps, dy, aux, work, full):
+    """The 6DOF's derivative; compiled only for problems that carry a rigid body."""
+
+
+@overload(rigid_body_derivative, jit_options=HOT_OPTIONS)
+def _rigid_body_derivative(dyn, phase, t, y, ps, dy, aux, work, full):
+    if not _carries_rigid_body(dyn):
+        return lambda dyn, phase, t, y, ps, dy, aux, work, full: None
+
+    def impl(dyn, phase, t, y, ps, dy, aux, work, full):
+        evaluate_6dof(dyn.earth, dyn.atmosphere, dyn.wind, dyn.propulsion, dyn.aero,
+                      dyn.mass_properties, dyn.pitch_loop, dyn.rigid_body, dyn.frame,
+                      dyn.layout, phase, t, y, ps, dy, aux, work, full)
+    return impl
+
+
 @hot
 def derivative(dyn: Dynamics, phase: PhaseModel, t: float, y: np.ndarray, ps: np.ndarray,
                dy: np.ndarray, aux: np.ndarray, work: np.ndarray, full: bool):
     """State derivative of the model that flies the phase (counted in ``work[W_COUNT]``)."""
     work[W_COUNT, 0] += 1.0
     if is_rigid_body(dyn, phase):
-        evaluate_6dof(dyn.earth, dyn.atmosphere, dyn.wind, dyn.propulsion, dyn.aero,
-                      dyn.mass_properties, dyn.pitch_loop, dyn.rigid_body, dyn.frame,
-                      dyn.layout, phase, t, y, ps, dy, aux, work, full)
+        rigid_body_derivative(dyn, phase, t, y, ps, dy, aux, work, full)
     else:
         evaluate(dyn.earth, dyn.atmosphere, dyn.wind, dyn.propulsion, dyn.aero,
                  dyn.mass_properties, dyn.pitch_loop, dyn.frame, dyn.steer_table, dyn.layout,
@@ -373,6 +399,28 @@ def integrate_phase_6dof(dyn, phase, t0, y0, length, ps, ws, y_out, local_summar
     derivative(dyn, phase, t_end, y_out, ps, stages[K1], aux, work, True)
     _record(rec_t, rec_y, rec_aux, rec_phase, rec_start + rows, t_end, y_out, aux, p)
     return STATUS_RUNNING, rows, t_end
+
+
+def fly_rigid_body_phase(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate,
+                         rec_t, rec_y, rec_aux, rec_phase, rec_start):
+    """:func:`integrate_phase_6dof`; compiled only for problems that carry a rigid body."""
+
+
+@overload(fly_rigid_body_phase, jit_options=HOT_OPTIONS)
+def _fly_rigid_body_phase(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate,
+                          rec_t, rec_y, rec_aux, rec_phase, rec_start):
+    if not _carries_rigid_body(dyn):
+        def stub(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate, rec_t,
+                 rec_y, rec_aux, rec_phase, rec_start):
+            return STATUS_DIVERGED, 0, t0  # never flown: no closed-loop 6DOF phase
+        return stub
+
+    def impl(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate, rec_t, rec_y,
+             rec_aux, rec_phase, rec_start):
+        return integrate_phase_6dof(dyn, phase, t0, y0, length, ps, ws, y_out,
+                                    local_summary, dstate, rec_t, rec_y, rec_aux, rec_phase,
+                                    rec_start)
+    return impl
 
 
 @hot
@@ -619,7 +667,7 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
         ps[PS_LENGTH] = length
         if is_rigid_body(dyn, phase):
             # 6DOF phases end on a known time (the compiler refuses state events there).
-            integration_status, done, t_reached = integrate_phase_6dof(
+            integration_status, done, t_reached = fly_rigid_body_phase(
                 dyn, phase, t, y, length, ps, ws, y_end, local, dstate, rec_t, rec_y,
                 rec_aux, rec_phase, row)
             steps = done
