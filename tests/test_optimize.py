@@ -272,7 +272,7 @@ def test_margin_continues_smoothly_through_zero() -> None:
     problem, info = nlp.problem, nlp.info
     payload = bind(info.mission, problem, info, "payload_mass_kg", "test", "payload")
     base = info.mission.payload_mass_kg
-    extra = np.linspace(0.0, 8000.0, 9)  # kg of payload: the 3096 kg margin runs out
+    extra = np.linspace(0.0, 6000.0, 13)  # kg of payload: the 3096 kg margin runs out
     margins = []
     for added in extra:
         case = apply(problem, info, [payload], np.array([base + added]))
@@ -282,5 +282,36 @@ def test_margin_continues_smoothly_through_zero() -> None:
     margins = np.array(margins)
     assert margins[0] > 0.0 > margins[-1]
     assert np.all(np.diff(margins) < 0.0)
-    # Smooth through zero: second differences stay small and of one sign pattern.
-    assert _quadratic_misfit(extra, margins) < 0.02 * (margins[0] - margins[-1])
+    # Smooth through zero: the slope (about -0.85 kg of margin per kg of payload) changes
+    # by well under 2 % from one step to the next, across the zero crossing too.
+    first = np.diff(margins)
+    assert np.max(np.abs(np.diff(first))) < 0.02 * np.max(np.abs(first))
+
+
+def test_point_mass_drag_vehicle_optimises(tmp_path: Path, vacuum_nlp: TrajectoryNLP) -> None:
+    """The known-optimum case flown through an exponential atmosphere by a vehicle with
+    point-mass aerodynamics (C_D, C_L_alpha): it converges to a KKT point, and the drag
+    costs propellant against the vacuum optimum."""
+    mission = yaml.safe_load((DATA / "vacuum_single_stage.yaml").read_text())
+    vehicle = yaml.safe_load((DATA / "vacuum_single_stage_vehicle.yaml").read_text())
+    vehicle["aerodynamics"] = [{"name": "body", "reference_area_m2": 4.0, "mach": [0.0, 5.0],
+                                "drag_coefficient": [0.3, 0.25],
+                                "lift_coefficient_slope_per_rad": [0.5, 0.4]}]
+    for phase in mission["phases"]:
+        phase["aero"] = "body"
+    mission["environment"]["atmosphere"] = {"model": "exponential", "density0_kg_m3": 1.225,
+                                            "scale_height_m": 7200.0}
+    # ftol above the evaluation noise of a flight through air (docs/optimization.md).
+    mission["optimization"]["optimizer"]["tolerance"] = 1e-8
+    (tmp_path / "vehicle.yaml").write_text(yaml.safe_dump(vehicle))
+    mission["vehicle"] = "vehicle.yaml"
+    path = tmp_path / "drag_single_stage.yaml"
+    path.write_text(yaml.safe_dump(mission, sort_keys=False))
+    nlp = make_nlp(path)
+    result = optimize(nlp, nlp.info.mission.optimization.optimizer)
+    assert result.success, result.message
+    assert result.evaluation.status == "inserted"
+    assert result.optimality < 1e-4
+    vacuum = optimize(vacuum_nlp, vacuum_nlp.info.mission.optimization.optimizer)
+    assert vacuum.success
+    assert 1.0 < vacuum.evaluation.margin_kg - result.evaluation.margin_kg < 2000.0

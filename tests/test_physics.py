@@ -456,3 +456,82 @@ def test_event_terminal_state_is_smooth_in_pitch_rate(fly):
     for delta in (5e-4, 1e-5):
         for ref, other in zip(reference, derivative(delta), strict=True):
             assert np.linalg.norm(other - ref) < 1e-4 * np.linalg.norm(ref)
+
+
+# --- 7. point-mass aerodynamics ------------------------------------------------------------
+
+
+def _glider_by_hand(trajectory: Trajectory, with_air: bool) -> np.ndarray:
+    """The glider's equations written out independently: point-mass gravity, drag
+    ``-C_D q S u`` and lift ``C_L_alpha alpha q S (b - u cos alpha) / sin alpha`` with the body
+    axis ``b`` fixed along the initial velocity, integrated with DOP853 at tight tolerance."""
+    from scipy.integrate import solve_ivp
+
+    mission = trajectory.info.mission
+    earth, atmosphere = mission.environment.earth, mission.environment.atmosphere
+    (aero,) = trajectory.info.vehicle.aerodynamics
+    mu, radius = earth.gravitational_parameter_m3_s2, earth.sphere_radius_m
+    mass = trajectory.info.vehicle.fixed_mass_kg
+    cd, cla = aero.drag_coefficient[0], aero.lift_coefficient_slope_per_rad[0]
+    r0, v0 = start_state(trajectory)
+    axis = v0 / np.linalg.norm(v0)
+
+    def rhs(_t: float, s: np.ndarray) -> np.ndarray:
+        r, v = s[:3], s[3:]
+        acc = -mu * r / np.linalg.norm(r) ** 3
+        if with_air:
+            speed = np.linalg.norm(v)
+            u = v / speed
+            rho = atmosphere.density0_kg_m3 * math.exp(
+                -(np.linalg.norm(r) - radius) / atmosphere.scale_height_m)
+            qs = 0.5 * rho * speed**2 * aero.reference_area_m2
+            cos_alpha = float(np.clip(axis @ u, -1.0, 1.0))
+            alpha = math.acos(cos_alpha)
+            ratio = alpha / math.sin(alpha) if alpha > 1e-12 else 1.0
+            acc = acc - cd * qs / mass * u + cla * qs / mass * ratio * (axis - u * cos_alpha)
+        return np.concatenate([v, acc])
+
+    duration = trajectory.time_s
+    sol = solve_ivp(rhs, (0.0, duration), np.concatenate([r0, v0]), method="DOP853",
+                    rtol=1e-13, atol=1e-9)
+    return sol.y[:, -1]
+
+
+def test_point_mass_drag_and_lift_match_a_hand_integration(fly):
+    """The aerodynamic effect on the final state (with air minus without) matches the hand
+    integration to 1e-6 relative; the angle of attack really grew, so lift is exercised."""
+    trajectory = fly("point_mass_drag")
+    assert trajectory.status == "completed"
+    assert trajectory.history["alpha_total"][-1] > math.radians(2.0)
+    by_hand = _glider_by_hand(trajectory, with_air=True)
+    vacuum = _glider_by_hand(trajectory, with_air=False)
+    for part in (slice(0, 3), slice(3, 6)):
+        effect = np.linalg.norm(by_hand[part] - vacuum[part])
+        assert effect > 1.0  # the air changed the path by more than a metre (m/s)
+        assert np.linalg.norm(trajectory.state[part] - by_hand[part]) < 1e-6 * effect
+
+
+def test_point_mass_form_has_no_axial_term(fly, tmp_path: Path):
+    """The closest body-axis emulation of pure drag (C_A = C_N_alpha = C_D) adds a spurious
+    axial term C_D q S (1 - cos alpha); the point-mass form has none. Without lift, the two
+    differ, and the emulation loses more speed."""
+    vehicle = yaml.safe_load((DATA / "vehicles" / "glider.yaml").read_text())
+
+    def variant(axial: bool) -> Edit:
+        def edit(data: dict[str, Any]) -> None:
+            aero = dict(vehicle["aerodynamics"][0])
+            aero.pop("lift_coefficient_slope_per_rad")
+            if axial:
+                cd = aero.pop("drag_coefficient")
+                aero["axial_coefficient_power_on"] = cd
+                aero["normal_force_slope_per_rad"] = cd
+            path = tmp_path / f"glider_{'axial' if axial else 'drag'}.yaml"
+            path.write_text(yaml.safe_dump({**vehicle, "aerodynamics": [aero]}))
+            data["vehicle"] = str(path)
+        return edit
+
+    drag_only = fly("point_mass_drag", variant(axial=False))
+    emulated = fly("point_mass_drag", variant(axial=True))
+    assert emulated.history["alpha_total"][-1] > math.radians(2.0)
+    speed = [float(np.linalg.norm(t.state[3:6])) for t in (drag_only, emulated)]
+    assert speed[1] < speed[0] - 0.01

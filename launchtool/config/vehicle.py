@@ -103,20 +103,27 @@ class JettisonItem(Strict):
 
 
 class AeroSet(Strict):
-    """Aerodynamic coefficients of one configuration against Mach number.
+    """Aerodynamic coefficients of one configuration against Mach number, in one of two
+    forms.
 
-    Axial force ``C_A q S`` along the body axis (power on while any engine burns),
-    normal force ``C_N_alpha sin(alpha) q S`` normal to it. Centre of pressure is measured
-    from the nose, positive aft. The 6DOF adds the damping moments
+    Body axes: axial force ``C_A q S`` along the body axis (power on while any engine
+    burns), normal force ``C_N_alpha sin(alpha) q S`` normal to it. Centre of pressure is
+    measured from the nose, positive aft. The 6DOF adds the damping moments
     ``q S L C (omega L / 2V)`` about the cg (roll and yaw on ``reference_span_m``, pitch on
     ``reference_length_m``): ``C_lp``, ``C_mq``, ``C_nr`` per rad.
+
+    Point mass (``drag_coefficient``, optionally ``lift_coefficient_slope_per_rad``): drag
+    ``C_D q S`` against the air-relative velocity, lift ``C_L_alpha alpha q S`` normal to it
+    in the plane of body axis and velocity. Point-mass models only (3DOF).
     """
 
     name: str = Field(min_length=1)
     reference_area_m2: float = Field(gt=0)
     reference_length_m: float = Field(default=1.0, gt=0)
     mach: list[float] = Field(min_length=1)
-    axial_coefficient_power_on: list[float]
+    axial_coefficient_power_on: list[float] | None = None
+    drag_coefficient: list[float] | None = None
+    lift_coefficient_slope_per_rad: list[float] | None = None
     axial_coefficient_power_off: list[float] | None = None
     normal_force_slope_per_rad: list[float] | None = None
     center_of_pressure_from_nose_m: list[float] | None = None
@@ -125,10 +132,31 @@ class AeroSet(Strict):
     pitch_damping_per_rad: float = 0.0
     yaw_damping_per_rad: float = 0.0
 
+    @property
+    def point_mass_form(self) -> bool:
+        """Drag and lift against the air-relative velocity (not body-axis coefficients)."""
+        return self.drag_coefficient is not None
+
     @model_validator(mode="after")
     def _shape(self) -> AeroSet:
-        columns = {"axial_coefficient_power_on": self.axial_coefficient_power_on}
+        if (self.axial_coefficient_power_on is None) == (self.drag_coefficient is None):
+            raise ValueError("give exactly one of axial_coefficient_power_on (body axes) or "
+                             "drag_coefficient (point mass)")
+        body_fields = ("axial_coefficient_power_off", "normal_force_slope_per_rad",
+                       "center_of_pressure_from_nose_m")
+        if self.point_mass_form:
+            given = [n for n in body_fields if getattr(self, n) is not None]
+            if given:
+                raise ValueError(f"{given[0]} belongs to the body-axis form; the point-mass "
+                                 "form takes drag_coefficient and lift_coefficient_slope_per_rad")
+        elif self.lift_coefficient_slope_per_rad is not None:
+            raise ValueError("lift_coefficient_slope_per_rad belongs to the point-mass form "
+                             "(with drag_coefficient)")
+        columns: dict[str, list[float]] = {}
         for name in (
+            "axial_coefficient_power_on",
+            "drag_coefficient",
+            "lift_coefficient_slope_per_rad",
             "axial_coefficient_power_off",
             "normal_force_slope_per_rad",
             "center_of_pressure_from_nose_m",

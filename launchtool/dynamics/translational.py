@@ -91,7 +91,13 @@ from launchtool.guidance.steering import (
     plane_angles,
 )
 from launchtool.numerics import copy_into, hot, wrap_pi
-from launchtool.vehicle.aerodynamics import AE_SREF, Aero, aero_coefficients, center_of_pressure
+from launchtool.vehicle.aerodynamics import (
+    AE_POINT_MASS,
+    AE_SREF,
+    Aero,
+    aero_coefficients,
+    center_of_pressure,
+)
 from launchtool.vehicle.mass_properties import MassProperties, cg_and_pitch_inertia
 from launchtool.vehicle.propulsion import PhaseStack, Propulsion, mass_and_thrust
 
@@ -330,15 +336,29 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
     gravity_of(earth, y, gravity)
     if not closed:
         thrust_axial = thrust
-    along = (thrust_axial - ca * qs) / mass
-    normal = cna * qs / mass
     side_acc = side / mass
-    for i in range(3):
-        dy[i] = y[3 + i]
-        dy[3 + i] = (
-            along * axis[i] + normal * (axis[i] * cos_alpha - tmp[i]) + gravity[i]
-        )
-        if side_acc != 0.0:
+    if aero.sets[aero_set, AE_POINT_MASS] > 0.0:
+        # Point-mass form: drag C_D q S against the air-relative velocity u, lift
+        # C_L_alpha alpha q S along the unit normal (b - u cos(alpha)) / sin(alpha).
+        drag = ca * qs / mass
+        sin_alpha = np.sqrt(max(0.0, 1.0 - cos_alpha * cos_alpha))
+        alpha_over_sin = np.arccos(cos_alpha) / sin_alpha if sin_alpha > 1e-8 else 1.0
+        lift = cna * qs / mass * alpha_over_sin
+        push = thrust_axial / mass
+        for i in range(3):
+            dy[i] = y[3 + i]
+            dy[3 + i] = (push * axis[i] - drag * tmp[i]
+                         + lift * (axis[i] - tmp[i] * cos_alpha) + gravity[i])
+    else:
+        along = (thrust_axial - ca * qs) / mass
+        normal = cna * qs / mass
+        for i in range(3):
+            dy[i] = y[3 + i]
+            dy[3 + i] = (
+                along * axis[i] + normal * (axis[i] * cos_alpha - tmp[i]) + gravity[i]
+            )
+    if side_acc != 0.0:
+        for i in range(3):
             dy[3 + i] += side_acc * normal_up[i]
 
     if not full:

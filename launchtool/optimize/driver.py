@@ -97,7 +97,7 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
     def objective_grad(z: np.ndarray) -> np.ndarray:
         return cache.gradients(z)[0].reshape(-1)
 
-    best = [math.inf, 0]  # smallest worst-violation so far, and the iteration it was reached
+    violations: list[float] = []  # worst violation of every iteration
 
     def report(z: np.ndarray, *_: object) -> None:
         iteration[0] += 1
@@ -110,9 +110,8 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
             # A failed flight's margin is a surrogate, not a margin: shown as n/a.
             shown = evaluation.margin_kg if evaluation.status == "inserted" else math.nan
             progress(iteration[0], shown, worst)
-        if worst < best[0] * (1.0 - STALL_IMPROVEMENT):
-            best[0], best[1] = worst, iteration[0]
-        elif best[0] > 1.0 and iteration[0] - best[1] >= STALL_ITERATIONS:
+        violations.append(worst)
+        if stalled(violations):
             raise _InfeasibleError(z.copy(), iteration[0])
 
     constraints: list[object] = []
@@ -158,10 +157,22 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
     )
 
 
-# Never within one tolerance, and no better for this many iterations (by this fraction):
-# the target is out of reach of the variables.
 STALL_ITERATIONS = 20
-STALL_IMPROVEMENT = 0.01
+STALL_SPREAD = 0.1
+
+
+def stalled(violations: list[float]) -> bool:
+    """The target is out of reach: for the last STALL_ITERATIONS iterations the worst
+    violation stayed above one tolerance, within STALL_SPREAD of its smallest value, and no
+    lower than before. A run converging from a poor guess wanders (its violation swings by
+    orders of magnitude while the merit function improves); a stuck one does not."""
+    if len(violations) < STALL_ITERATIONS:
+        return False
+    window = violations[-STALL_ITERATIONS:]
+    low = min(window)
+    earlier = min(violations[:-STALL_ITERATIONS], default=math.inf)
+    return (low > 1.0 and math.isfinite(low) and max(window) <= low * (1.0 + STALL_SPREAD)
+            and low >= 0.99 * min(earlier, low))
 
 
 class _InfeasibleError(Exception):

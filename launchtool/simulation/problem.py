@@ -75,6 +75,12 @@ def _check_model(mission: Mission, vehicle: Vehicle, model: str, files: tuple[st
     if not any(phase.closed_loop for phase in mission.phases):
         raise InputError(files[0], "phases",
                          f"model {model} needs closed_loop: true on the first-stage phases")
+    point_mass_sets = {a.name for a in vehicle.aerodynamics if a.point_mass_form}
+    for p, phase in enumerate(mission.phases):
+        if phase.closed_loop and phase.aero in point_mass_sets:
+            raise InputError(files[0], f"phases[{p}].aero", f"model {model} flies this phase "
+                             f"as a rotating body: aerodynamic set {phase.aero!r} gives "
+                             "drag_coefficient (point-mass form), which has no body axes")
     needed = ("mass_properties",) if model == "6dof" else ("mass_properties", "autopilot")
     for name in needed:
         if getattr(vehicle, name) is None:

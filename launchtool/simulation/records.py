@@ -89,14 +89,22 @@ def aero_record(vehicle: Vehicle) -> Aero:
     specs = []
     for aero in vehicle.aerodynamics:
         n = len(aero.mach)
+        if aero.point_mass_form:
+            assert aero.drag_coefficient is not None
+            axial_on = axial_off = tuple(aero.drag_coefficient)  # rows hold C_D, C_L_alpha
+            slope = tuple(aero.lift_coefficient_slope_per_rad or [0.0] * n)
+        else:
+            assert aero.axial_coefficient_power_on is not None
+            axial_on = tuple(aero.axial_coefficient_power_on)
+            axial_off = tuple(aero.axial_coefficient_power_off
+                              or aero.axial_coefficient_power_on)
+            slope = tuple(aero.normal_force_slope_per_rad or [0.0] * n)
         specs.append(AeroSetSpec(
             aero.reference_area_m2, aero.reference_length_m,
             aero.reference_span_m or aero.reference_length_m, aero.roll_damping_per_rad,
             aero.pitch_damping_per_rad, aero.yaw_damping_per_rad, tuple(aero.mach),
-            tuple(aero.axial_coefficient_power_on),
-            tuple(aero.axial_coefficient_power_off or aero.axial_coefficient_power_on),
-            tuple(aero.normal_force_slope_per_rad or [0.0] * n),
-            tuple(aero.center_of_pressure_from_nose_m or [0.0] * n)))
+            axial_on, axial_off, slope, tuple(aero.center_of_pressure_from_nose_m or [0.0] * n),
+            aero.point_mass_form))
     return compile_aero(specs)
 
 

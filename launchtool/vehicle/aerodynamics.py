@@ -18,13 +18,14 @@ AE_SPAN = 4  # reference span (m)
 AE_CLP = 5  # roll, pitch and yaw damping derivatives (per rad)
 AE_CMQ = 6
 AE_CNR = 7
-AE_SIZE = 8
+AE_POINT_MASS = 8  # 1: drag along the air-relative velocity and lift normal to it
+AE_SIZE = 9
 
 # Rows of Aero.curves
 AC_MACH = 0
-AC_CA_ON = 1  # axial force coefficient, power on
-AC_CA_OFF = 2  # power off
-AC_CNA = 3  # normal-force slope (per rad)
+AC_CA_ON = 1  # axial force coefficient, power on (point-mass form: drag coefficient)
+AC_CA_OFF = 2  # power off (point-mass form: drag coefficient)
+AC_CNA = 3  # normal-force slope (per rad; point-mass form: lift-coefficient slope)
 AC_XCP = 4  # centre of pressure (m from the nose)
 AC_SIZE = 5
 
@@ -50,6 +51,7 @@ class AeroSetSpec(NamedTuple):
     axial_power_off: tuple[float, ...]
     normal_slope_per_rad: tuple[float, ...]
     center_of_pressure_m: tuple[float, ...]
+    point_mass: bool = False  # the two rows hold C_D and C_L_alpha
 
 
 def compile_aero(sets: list[AeroSetSpec]) -> Aero:
@@ -65,6 +67,7 @@ def compile_aero(sets: list[AeroSetSpec]) -> Aero:
         rows[a, AE_CLP] = spec.roll_damping_per_rad
         rows[a, AE_CMQ] = spec.pitch_damping_per_rad
         rows[a, AE_CNR] = spec.yaw_damping_per_rad
+        rows[a, AE_POINT_MASS] = 1.0 if spec.point_mass else 0.0
         for row, values in ((AC_MACH, spec.mach), (AC_CA_ON, spec.axial_power_on),
                             (AC_CA_OFF, spec.axial_power_off),
                             (AC_CNA, spec.normal_slope_per_rad),
