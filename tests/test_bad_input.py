@@ -95,6 +95,12 @@ VEHICLE_CASES = {
         _set(["elements", 0, "thrust_table", "thrust_vac_N"], [1.0e6, 2.0e6]),
         ["elements[0].thrust_table", "thrust_vac_N has 2 values"],
     ),
+    "overdetermined_constant_thrust": (
+        _set(["elements", 1, "burn_time_s"], 100.0),
+        ["elements[1]", "exactly two of thrust_vac_N, isp_vac_s, mass_flow_kg_s, burn_time_s"]),
+    "aero_both_forms": (
+        _set(["aerodynamics", 0, "drag_coefficient"], [0.3]),
+        ["aerodynamics[0]", "exactly one of axial_coefficient_power_on"]),
     "thrust_and_table": (_set(["elements", 0, "thrust_vac_N"], 7.0e6),
                          ["elements[0]", "exactly one of thrust_vac_N or thrust_table"]),
     "unknown_vehicle_key": (_set(["elements", 1, "thrust_sl_N"], 1.0),

@@ -535,3 +535,27 @@ def test_point_mass_form_has_no_axial_term(fly, tmp_path: Path):
     assert emulated.history["alpha_total"][-1] > math.radians(2.0)
     speed = [float(np.linalg.norm(t.state[3:6])) for t in (drag_only, emulated)]
     assert speed[1] < speed[0] - 0.01
+
+
+# --- 8. constant-thrust solid motors -------------------------------------------------------
+
+
+def test_constant_solid_by_thrust_and_burn_time(fly, tmp_path: Path):
+    """A solid given as thrust and burn time (no Isp): burnout at exactly the burn time, the
+    load fully burned, and the gravity-free vacuum rocket equation with the implied
+    exhaust speed c = T / m_dot = T t_b / m_p."""
+    def constant_motor(data: dict[str, Any]) -> None:
+        data["vehicle"] = str(DATA / "vehicles" / "solid_constant.yaml")
+
+    trajectory = fly("rocket_solid", constant_motor)
+    assert trajectory.status == "completed"
+    (motor,) = trajectory.info.vehicle.elements
+    assert trajectory.time_s == pytest.approx(motor.burn_time_s, abs=1e-9)
+    assert abs(trajectory.propellant[0]) < 1e-6  # kg left
+    m0 = trajectory.info.vehicle.fixed_mass_kg + motor.dry_mass_kg + motor.propellant_mass_kg
+    m1 = m0 - motor.propellant_mass_kg
+    exhaust = motor.thrust_vac_N * motor.burn_time_s / (motor.propellant_mass_kg / 2)
+    r0, v0 = start_state(trajectory)
+    dv = float(np.linalg.norm(trajectory.state[3:6] - v0))
+    assert dv == pytest.approx(exhaust * math.log(m0 / m1), rel=1e-9)
+    assert motor.effective_isp_s() == pytest.approx(exhaust / STANDARD_GRAVITY, rel=1e-12)

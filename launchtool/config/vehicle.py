@@ -48,9 +48,11 @@ class ThrustTable(Strict):
 class PropulsionElement(Strict):
     """A stage, core or group of strap-on boosters: tanks, structure and engines.
 
-    ``engines`` identical engines share the element's propellant. Thrust is per engine.
-    Liquid engines have constant vacuum thrust (optionally scaled by ``throttle``); solid
-    motors may give a thrust table against time since ignition.
+    ``engines`` identical engines share the element's propellant. Thrust and flow are per
+    engine. Constant vacuum thrust (optionally scaled by ``throttle``) is given by two of
+    ``thrust_vac_N``, ``isp_vac_s``, ``mass_flow_kg_s`` and ``burn_time_s`` (the burn time
+    fixes the flow at ``propellant / (engines burn_time)``, so burnout falls exactly there);
+    solid motors may instead give a thrust table against time since ignition.
     """
 
     name: str = Field(min_length=1)
@@ -59,15 +61,30 @@ class PropulsionElement(Strict):
     propellant_mass_kg: float = Field(gt=0)
     engines: int = Field(default=1, ge=1)
     thrust_vac_N: float | None = Field(default=None, gt=0)
-    isp_vac_s: float = Field(gt=0)
+    isp_vac_s: float | None = Field(default=None, gt=0)
+    mass_flow_kg_s: float | None = Field(default=None, gt=0)
+    burn_time_s: float | None = Field(default=None, gt=0)
     nozzle_exit_area_m2: float = Field(default=0.0, ge=0)
     throttle: float = Field(default=1.0, gt=0, le=1.2)
     thrust_table: ThrustTable | None = None
 
     @model_validator(mode="after")
     def _thrust_given_once(self) -> PropulsionElement:
-        if (self.thrust_vac_N is None) == (self.thrust_table is None):
-            raise ValueError("give exactly one of thrust_vac_N or thrust_table")
+        constant = {name: getattr(self, name) for name in
+                    ("thrust_vac_N", "isp_vac_s", "mass_flow_kg_s", "burn_time_s")
+                    if getattr(self, name) is not None}
+        if self.thrust_table is not None:
+            extra = sorted(set(constant) - {"isp_vac_s"})
+            if extra:
+                raise ValueError(f"give exactly one of thrust_vac_N or thrust_table "
+                                 f"({extra[0]} belongs to a constant thrust)")
+            if self.thrust_table.mass_flow_kg_s is None and self.isp_vac_s is None:
+                raise ValueError("a thrust_table without mass_flow_kg_s needs isp_vac_s")
+        elif len(constant) != 2 or set(constant) == {"mass_flow_kg_s", "burn_time_s"}:
+            raise ValueError(
+                "give thrust_table, or exactly two of thrust_vac_N, isp_vac_s, "
+                "mass_flow_kg_s, burn_time_s that fix both thrust and flow (given: "
+                f"{', '.join(constant) or 'none'})")
         if self.thrust_table is not None:
             burned = self.table_propellant_kg()
             if abs(burned - self.propellant_mass_kg) > 0.005 * self.propellant_mass_kg:
@@ -82,7 +99,32 @@ class PropulsionElement(Strict):
         assert self.thrust_table is not None
         if self.thrust_table.mass_flow_kg_s is not None:
             return list(self.thrust_table.mass_flow_kg_s)
+        assert self.isp_vac_s is not None
         return [f / (G0_MPS2 * self.isp_vac_s) for f in self.thrust_table.thrust_vac_N]
+
+    def constant_thrust_and_flow(self) -> tuple[float, float | None]:
+        """Per-engine vacuum thrust (N) and mass flow (kg/s) at full throttle of a
+        constant-thrust element; the flow is None when it follows from thrust / (g0 Isp)."""
+        flow = self.mass_flow_kg_s
+        if self.burn_time_s is not None:
+            flow = self.propellant_mass_kg / (self.engines * self.burn_time_s)
+        thrust = self.thrust_vac_N
+        if thrust is None:
+            assert flow is not None and self.isp_vac_s is not None
+            thrust = flow * G0_MPS2 * self.isp_vac_s
+        return thrust, flow
+
+    def effective_isp_s(self) -> float:
+        """Vacuum specific impulse (given, or thrust / (g0 flow))."""
+        if self.isp_vac_s is not None:
+            return self.isp_vac_s
+        if self.thrust_table is not None:
+            t = self.thrust_table
+            assert t.mass_flow_kg_s is not None
+            return sum(t.thrust_vac_N) / (G0_MPS2 * sum(t.mass_flow_kg_s))
+        thrust, flow = self.constant_thrust_and_flow()
+        assert flow is not None
+        return thrust / (G0_MPS2 * flow)
 
     def table_propellant_kg(self) -> float:
         """Propellant the thrust table burns (trapezoidal, exact for a linear table)."""

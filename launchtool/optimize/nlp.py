@@ -100,7 +100,8 @@ class TrajectoryNLP:
             self.problem = problem._replace(phases=problem.phases._replace(steps=frozen))
             self.builder = CaseBuilder(self.problem, info, bindings)
         final = info.final_elements
-        self.final_isp_s = float(np.mean([info.vehicle.elements[e].isp_vac_s for e in final]))
+        self.final_isp_s = float(np.mean([info.vehicle.elements[e].effective_isp_s()
+                                          for e in final]))
 
     # -- batches ------------------------------------------------------------------------
     def _run(self, xs: np.ndarray) -> BatchResult:

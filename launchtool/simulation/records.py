@@ -66,10 +66,24 @@ def element_specs(vehicle: Vehicle) -> list[ElementSpec]:
     for element in vehicle.elements:
         exit_area = element.engines * element.nozzle_exit_area_m2
         if element.thrust_table is None:
-            assert element.thrust_vac_N is not None
-            thrust = element.engines * element.throttle * element.thrust_vac_N
-            specs.append(ElementSpec(element.dry_mass_kg, element.propellant_mass_kg, exit_area,
-                                     thrust, thrust / (G0_MPS2 * element.isp_vac_s)))
+            per_engine, flow = element.constant_thrust_and_flow()
+            thrust = element.engines * element.throttle * per_engine
+            if flow is None:  # thrust and Isp given
+                assert element.isp_vac_s is not None
+                mdot = thrust / (G0_MPS2 * element.isp_vac_s)
+            else:
+                mdot = element.engines * element.throttle * flow
+            if element.kind == "solid":
+                # A constant-thrust motor as a two-node curve: it burns out exactly when its
+                # load is gone, like any solid, and never past it.
+                burn = element.propellant_mass_kg / mdot
+                specs.append(ElementSpec(
+                    element.dry_mass_kg, element.propellant_mass_kg, exit_area,
+                    curve_time_s=(0.0, burn), curve_thrust_vac_N=(thrust, thrust),
+                    curve_mass_flow_kg_s=(mdot, mdot)))
+            else:
+                specs.append(ElementSpec(element.dry_mass_kg, element.propellant_mass_kg,
+                                         exit_area, thrust, mdot))
             continue
         table = element.thrust_table
         # Scale the flow so the table burns exactly the loaded propellant (the schema
