@@ -121,9 +121,11 @@ def test_batch_cases_differ_in_any_field_and_match_single_flights() -> None:
     for threads in (False, True):
         batch = propagate_cases(cases, threads=threads)
         for k, single in enumerate(singles):
+            # The batch calls the same propagator from compiled code: equal to the last
+            # digits (bit for bit here; LLVM may contract differently after inlining).
             assert propagator.STATUS_NAMES[batch.status[k]] == single.status
-            assert batch.time_s[k] == single.time_s
-            assert np.array_equal(batch.state[k], single.state)
+            assert batch.time_s[k] == pytest.approx(single.time_s, rel=1e-12)
+            np.testing.assert_allclose(batch.state[k], single.state, rtol=1e-12, atol=1e-9)
     ends = [(s.status, s.time_s, float(s.state[0])) for s in singles]
     assert len(set(ends)) == len(ends)  # every field change mattered
     margins = [s.propellant_margin_kg for s in singles]
