@@ -22,6 +22,7 @@ from launchtool.optimize.variables import CaseBuilder, bind_variables, steering_
 from launchtool.simulation import propagator
 from launchtool.simulation.batch import propagate_cases
 from launchtool.simulation.bindings import apply, bind
+from launchtool.simulation.phases import END_HEATING_BELOW
 from launchtool.simulation.records import wind_record
 from launchtool.simulation.run import fly, prepare
 from tests.conftest import MISSIONS, REPO
@@ -157,7 +158,7 @@ def test_event_phases_cost_one_flight_plus_bracketing() -> None:
     flown = int(trajectory.steps.sum())
     march = 0
     for p, kind in enumerate(problem.phases.end_kind):
-        if kind >= 3:  # state-event phases
+        if kind >= END_HEATING_BELOW:  # state-event phases
             length = trajectory.phase_times[p, 1] - trajectory.phase_times[p, 0]
             coarse = 4 * problem.integration.step_s
             if problem.phases.steps[p] > 0:
@@ -167,3 +168,18 @@ def test_event_phases_cost_one_flight_plus_bracketing() -> None:
     bound = 4 * flown + len(trajectory.steps) * 2 + 4 * march + 2 * 40
     assert trajectory.evaluations <= bound
     assert trajectory.evaluations >= 4 * flown
+
+
+def test_solid_load_binding_keeps_the_burn_exact() -> None:
+    """A dispersed solid load scales the motor's flow with it: at burnout the motor is
+    empty, neither short nor over (the curve's burn time stays)."""
+    problem, info, _ = prepare(HEAVY)
+    load = bind(info.mission, problem, info, "elements.srm.propellant_mass_kg", "test", "load")
+    case = apply(problem, info, [load], np.array([0.98 * load.current]))
+    history = fly(case, info).history
+    burnout_phase = info.phase_names.index("core1_ignition")  # ends at the srm's burnout
+    row = int(np.flatnonzero(history["phase"] == burnout_phase)[-1])
+    left = history["propellant_remaining"][row, info.element_names.index("srm")]
+    assert abs(left) < 1e-6 * load.current
+    nominal = fly(problem, info).history
+    assert nominal["time"][row] == pytest.approx(history["time"][row], abs=1e-9)

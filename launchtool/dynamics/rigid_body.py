@@ -1,9 +1,9 @@
 """6DOF rigid-body equations of motion during first-stage flight (compiled).
 
 State: the 3DOF state, then the attitude quaternion (body to ECI, scalar first), the
-inertial body rates, the gimbal actuator states and the analog autopilot filters (layout
-``SX_*``). Body axes: x forward along the vehicle, y to the right (``C0`` at liftoff), z
-down. Forces and moments:
+inertial body rates, the gimbal actuator states and the analog autopilot filters (offsets
+in :class:`launchtool.dynamics.state.StateLayout`). Body axes: x forward along the
+vehicle, y to the right (``C0`` at liftoff), z down. Forces and moments:
 
 - thrust ``T [cos dp cos dy, -cos dp sin dy, sin dp]`` at the gimbal ``l_c`` behind the cg:
   ``dp > 0`` gives a nose-up (+y) moment, ``dy > 0`` a nose-right (+z) moment;

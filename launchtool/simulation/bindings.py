@@ -165,6 +165,13 @@ def apply(problem: Problem, info: ProblemInfo, bindings: list[Binding],
                 elements[e, EL_DRY] = si
             elif field == "propellant_mass_kg":
                 y0 = problem.initial_state.copy() if y0 is None else y0
+                if elements[e, EL_KIND] == KIND_SOLID:
+                    # A solid's curve burns exactly its load: the flow scales with it (the
+                    # burn time and thrust stay, as for a grain of the same shape).
+                    curves = propulsion.curves.copy() if curves is None else curves
+                    start = int(elements[e, EL_TAB_START])
+                    columns = slice(start, start + int(elements[e, EL_TAB_COUNT]))
+                    curves[CURVE_MDOT, columns] *= si / elements[e, EL_PROP0]
                 elements[e, EL_PROP0] = si
                 y0[problem.layout.propellant + e] = si
             elif elements[e, EL_KIND] == KIND_SOLID:

@@ -27,7 +27,12 @@ from launchtool.simulation import records
 from launchtool.simulation.phases import Integration, PhaseTable, compile_phases
 from launchtool.vehicle.aerodynamics import Aero
 from launchtool.vehicle.mass_properties import MassProperties
-from launchtool.vehicle.propulsion import Propulsion, compile_propulsion, element_thrust_and_flow
+from launchtool.vehicle.propulsion import (
+    MAX_ELEMENTS,
+    Propulsion,
+    compile_propulsion,
+    element_thrust_and_flow,
+)
 
 
 class Problem(NamedTuple):
@@ -109,6 +114,9 @@ def compile_problem(
     """
     files = (str(mission_path), str(vehicle_path))
     _check_model(mission, vehicle, model, files)
+    if len(vehicle.elements) > MAX_ELEMENTS:
+        raise InputError(files[1], "elements", f"at most {MAX_ELEMENTS} elements (the phase "
+                         "masks are bit fields)")
     six = model == "6dof"
     earth = records.earth_record(mission)
     sequence = compile_phases(mission, vehicle, files[0])
