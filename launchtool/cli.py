@@ -73,6 +73,15 @@ def simulate(
     if info.mission.target is not None and trajectory.status != "inserted":
         typer.echo(f"error: trajectory did not reach insertion: {trajectory.status}", err=True)
         raise typer.Exit(1)
+    if info.mission.target is not None:
+        from launchtool.optimize.run import trajectory_residuals
+
+        missed = [r for r in trajectory_residuals(trajectory) if not r.satisfied]
+        if missed:
+            listed = "; ".join(f"{r.name} {r.value:.6g} (target {r.target:.6g}, tolerance "
+                               f"{r.tolerance:.3g})" for r in missed)
+            typer.echo(f"error: inserted, but the target was missed: {listed}", err=True)
+            raise typer.Exit(1)
 
 
 @app.command()

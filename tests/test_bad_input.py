@@ -54,6 +54,7 @@ def _set(path: list[Any], value: Any) -> Callable[[dict[str, Any]], None]:
 
 
 MISSION_CASES = {
+    "name_escapes_out": (_set(["name"], ".."), ["name", "not '.' or '..'"]),
     "unknown_key": (_set(["payload_mass_kgg"], 100.0), ["payload_mass_kgg", "unknown key"]),
     "wrong_type": (_set(["payload_mass_kg"], "heavy"), ["payload_mass_kg", "number"]),
     "negative_payload": (_set(["payload_mass_kg"], -5.0), ["payload_mass_kg", "greater than"]),

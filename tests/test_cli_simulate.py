@@ -105,13 +105,15 @@ def test_default_output_location(mission_copy: Path) -> None:
 
 
 def test_steering_file_overrides_mission(tmp_path: Path) -> None:
-    """A steering file changes the flight: a weaker pitch-over lofts the small vehicle."""
+    """A steering file changes the flight: a weaker pitch-over lofts the small vehicle (it
+    then misses the 185 km target: exit 1, the file still written)."""
     steering = tmp_path / "steering.yaml"
     steering.write_text("mission: small_185km\nphases:\n  pitch_over: {rate_deg_s: 0.6}\n")
     out = tmp_path / "s.h5"
     result = run_cli("simulate", str(MISSIONS / "small_185km.yaml"), "--steering",
                      str(steering), "--out", str(out))
-    assert result.returncode == 0, result.stderr
+    assert result.returncode == 1, result.stderr
+    assert "target was missed: altitude_m" in result.stderr
     with h5py.File(out) as h5:
         lofted = h5["trajectory"].attrs["insertion_altitude_m"]
     assert lofted > 300e3
@@ -128,3 +130,22 @@ def test_validate_and_schema(tmp_path: Path) -> None:
     assert mission_schema["additionalProperties"] is False
     vehicle_schema = json.loads((tmp_path / "vehicle.schema.json").read_text())
     assert "elements" in vehicle_schema["properties"]
+
+
+def test_missed_target_exits_1_and_names_the_conditions(mission_copy: Path,
+                                                       tmp_path: Path) -> None:
+    """The flight inserts (cut off at circular speed) but 115 km below a 300 km target:
+    exit 1, and the error line names what missed; the file is still written."""
+    import yaml
+
+    mission = mission_copy / "heavy_185km.yaml"
+    data = yaml.safe_load(mission.read_text())
+    data["target"]["altitude_m"] = 300000.0
+    mission.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "missed.h5"
+    result = run_cli("simulate", str(mission), "--out", str(out))
+    assert result.returncode == 1, result.stderr
+    assert "target was missed" in result.stderr and "altitude_m" in result.stderr
+    assert "flight_path_angle_deg" not in result.stderr.split("missed:")[1]
+    with h5py.File(out) as h5:
+        assert h5["trajectory"].attrs["status"] == "inserted"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from launchtool.config.vehicle import Strict
 
@@ -370,6 +370,8 @@ class Optimization(Strict):
 class Mission(Strict):
     """A mission file."""
 
+    # A safe path component (the default output folder is out/<name>/): not "." or "..",
+    # checked in _safe_name (pydantic's regex engine has no look-ahead).
     name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     vehicle: str = Field(min_length=1)
@@ -384,6 +386,14 @@ class Mission(Strict):
     phases: list[Phase] = Field(min_length=1)
     optimization: Optimization | None = None
     rotational: RotationalOptions = RotationalOptions()
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, name: str) -> str:
+        if name in (".", ".."):
+            raise ValueError("must be a folder name, not '.' or '..' (outputs go to "
+                             "out/<name>/)")
+        return name
 
     @model_validator(mode="after")
     def _consistent(self) -> Mission:
