@@ -74,7 +74,7 @@ def simulate(
         typer.echo(f"error: trajectory did not reach insertion: {trajectory.status}", err=True)
         raise typer.Exit(1)
     if info.mission.target is not None:
-        from launchtool.optimize.run import trajectory_residuals
+        from launchtool.simulation.targets import trajectory_residuals
 
         missed = [r for r in trajectory_residuals(trajectory) if not r.satisfied]
         if missed:

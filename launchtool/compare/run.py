@@ -22,7 +22,7 @@ from launchtool.config.loading import read_yaml_mapping
 from launchtool.errors import InputError
 from launchtool.optimize.driver import OptimizationResult, ProgressCallback, optimize
 from launchtool.optimize.nlp import TrajectoryNLP
-from launchtool.optimize.run import check_optimisable, run_optimize, trajectory_residuals
+from launchtool.optimize.run import check_optimisable, run_optimize
 from launchtool.optimize.variables import (
     CaseBuilder,
     VariableBinding,
@@ -38,6 +38,7 @@ from launchtool.simulation.run import (
     handover_at,
     resample_history,
 )
+from launchtool.simulation.targets import trajectory_residuals
 
 MODELS = ("3dof", "enhanced", "6dof")
 # The upper-stage NLPs are small (a few variables, the margin flat along the constraint

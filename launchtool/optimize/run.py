@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +20,7 @@ from launchtool.optimize.variables import (
 from launchtool.outputs.atomic import write_text_atomic
 from launchtool.simulation.problem import Problem, ProblemInfo
 from launchtool.simulation.run import Trajectory, fly, prepare
-from launchtool.simulation.targets import Residual, insertion_residuals, placard_residuals
+from launchtool.simulation.targets import Residual, trajectory_residuals
 
 
 @dataclass
@@ -35,18 +34,6 @@ class OptimizeOutcome:
     residuals: list[Residual]
     converged: bool
     steering_path: Path
-
-
-def trajectory_residuals(trajectory: Trajectory) -> list[Residual]:
-    """Target and placard residuals of a flown (recorded or not) trajectory."""
-    mission = trajectory.info.mission
-    assert mission.target is not None
-    residuals = insertion_residuals(trajectory.insertion(), mission.target)
-    heating = trajectory.fairing_heating_W_m2()
-    residuals += placard_residuals(float(trajectory.summary[0]), float(trajectory.summary[2]),
-                                   heating if math.isfinite(heating) else 0.0,
-                                   mission.placards)
-    return residuals
 
 
 def check_optimisable(info_mission, mission_path: Path) -> None:

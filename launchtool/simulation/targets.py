@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from launchtool.config.mission import InsertionTarget, Placards
+
+if TYPE_CHECKING:
+    from launchtool.simulation.run import Trajectory
 
 # Target fields compared with the orbit_conditions key of the same name.
 TARGET_FIELDS = (
@@ -94,4 +98,16 @@ def placard_residuals(max_q_Pa: float, max_q_alpha_Pa_rad: float, fairing_heatin
     ):
         if bound is not None:
             residuals.append(Residual(name, "ineq", value, bound, bound))
+    return residuals
+
+
+def trajectory_residuals(trajectory: Trajectory) -> list[Residual]:
+    """Target and placard residuals of a flown (recorded or not) trajectory."""
+    mission = trajectory.info.mission
+    assert mission.target is not None
+    residuals = insertion_residuals(trajectory.insertion(), mission.target)
+    heating = trajectory.fairing_heating_W_m2()
+    residuals += placard_residuals(float(trajectory.summary[0]), float(trajectory.summary[2]),
+                                   heating if math.isfinite(heating) else 0.0,
+                                   mission.placards)
     return residuals
