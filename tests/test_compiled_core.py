@@ -82,9 +82,14 @@ def test_one_channel_table_drives_history_and_units() -> None:
     problem, info, _ = prepare(HEAVY, model="enhanced")
     history = fly(problem, info, model="enhanced").history
     assert set(history) == {c.name for c in channels.recorded_channels("enhanced")}
-    # Aux indices are laid out without gaps or overlaps, in table order.
-    widths = [c.width for c in channels.CHANNELS if c.source == channels.FROM_AUX]
-    assert sum(widths) == channels.AX_SIZE
+    # The kernels write each quantity where the table says: derived channels agree with
+    # what follows from the state and from other channels.
+    speed = np.linalg.norm(history["velocity_eci"], axis=1)
+    np.testing.assert_allclose(history["inertial_speed"], speed, rtol=1e-12)
+    np.testing.assert_allclose(history["q_alpha"],
+                               history["dynamic_pressure"] * history["alpha_total"], rtol=1e-12)
+    ned = np.linalg.norm(history["velocity_ned"], axis=1)
+    np.testing.assert_allclose(history["speed_relative"], ned, rtol=1e-9)
 
 
 def test_hot_path_is_compiled_without_reference_counting() -> None:
@@ -165,7 +170,11 @@ def test_event_phases_cost_one_flight_plus_bracketing() -> None:
                 coarse = 4 * max(problem.integration.step_s,
                                  problem.phases.max_duration_s[p] / problem.phases.steps[p])
             march += math.ceil(length / coarse) + 1
-    bound = 4 * flown + len(trajectory.steps) * 2 + 4 * march + 2 * 40
+    n_event = int(np.sum(problem.phases.end_kind >= END_HEATING_BELOW))
+    # per phase: the boundary and the end evaluation; per event phase: the march's first
+    # evaluation, at most 60 Illinois trials and 4 evaluations per landing step
+    bound = (4 * flown + 2 * len(trajectory.steps) + 4 * march
+             + n_event * (1 + 60 + 4 * propagator.MAX_REFINEMENTS))
     assert trajectory.evaluations <= bound
     assert trajectory.evaluations >= 4 * flown
 

@@ -111,7 +111,6 @@ def _aux_indices() -> dict[str, int]:
 
 
 AUX_INDEX = _aux_indices()
-BY_NAME = {channel.name: channel for channel in CHANNELS}
 
 # Aux columns the kernels write (module-level ints: numba freezes them as constants).
 AX_ALTITUDE = AUX_INDEX["altitude"]

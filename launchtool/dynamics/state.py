@@ -28,7 +28,6 @@ class StateLayout(NamedTuple):
     propellant: int  # element e's propellant is y[propellant + e]
     pitch: int  # enhanced 3DOF: pitch attitude (rad), then pitch rate (rad/s)
     pitch_rate: int
-    point_mass_size: int  # states every model has (the hand-over state between models)
     quaternion: int  # 6DOF: body -> ECI, scalar first
     body_rates: int  # 6DOF: inertial body rates (rad/s)
     actuator: int  # 6DOF: ACTUATOR_STATES states
@@ -47,7 +46,7 @@ def state_layout(n_elements: int, rigid_body: bool = False, filters_per_channel:
     actuator = body_rates + 3
     filters = actuator + ACTUATOR_STATES
     size = filters + 2 * filters_per_channel if rigid_body else base
-    return StateLayout(n_elements, PROPELLANT, pitch, pitch + 1, base, quaternion, body_rates,
+    return StateLayout(n_elements, PROPELLANT, pitch, pitch + 1, quaternion, body_rates,
                        actuator, filters, filters_per_channel if rigid_body else 0, size)
 
 
@@ -62,8 +61,3 @@ PS_LENGTH = 5
 PS_HEATING = 6  # free-molecular heating at the phase start (jettison placards)
 PS_IGNITION = 7
 PS_FIXED = 7  # entries before the ignition times
-
-
-def phase_start_size(n_elements: int) -> int:
-    """Length of the per-phase vector for a vehicle of ``n_elements`` elements."""
-    return PS_FIXED + n_elements

@@ -197,8 +197,9 @@ def _infeasible_result(nlp: TrajectoryNLP, cache: _Cache, stop: _InfeasibleError
     at_bound = [nlp.bindings[nlp.free[j]].variable.name for j in np.flatnonzero(
         (np.abs(stop.z - bounds.lb) < ACTIVE_TOLERANCE)
         | (np.abs(stop.z - bounds.ub) < ACTIVE_TOLERANCE))]
-    message = (f"infeasible: the vehicle cannot reach the target with these variables "
-               f"(no progress in {STALL_ITERATIONS} iterations); closest approach at "
+    message = (f"infeasible from here: no progress toward the target in {STALL_ITERATIONS} "
+               f"iterations (the target is out of reach of these variables, or this start is "
+               f"too far from a trajectory that reaches it); closest approach at "
                f"iteration {stop.iteration}: {missed or 'status ' + evaluation.status}"
                + (f"; variables at their bounds: {', '.join(at_bound)}" if at_bound else ""))
     return OptimizationResult(
