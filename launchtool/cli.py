@@ -89,6 +89,10 @@ def optimize(
     mission: MissionArg,
     model: Annotated[str, typer.Option(help="Model to optimise: 3dof or enhanced")] = "3dof",
     out: Annotated[Path | None, typer.Option(help="Output folder")] = None,
+    starts: Annotated[int | None, typer.Option(
+        min=1, max=64, help="Local solves: the mission's values, then the best points of a "
+        "scan of the bounds; the best converged optimum wins (default: the mission's "
+        "optimization.optimizer.starts)")] = None,
 ) -> None:
     """Shape the steering by NLP to maximise the propellant margin at insertion."""
     from rich.console import Console
@@ -112,12 +116,14 @@ def optimize(
             shown = "n/a" if math.isnan(margin_kg) else f"{margin_kg:.1f}"
             console.print(f"  {iteration:4d}  {shown:>12} kg  {worst:10.3g}")
 
-        outcome = run_optimize(mission, out_dir, model=model, progress=progress)
+        outcome = run_optimize(mission, out_dir, model=model, progress=progress,
+                               starts=starts, log=console.print)
         extra_json, extra_markdown = {}, ""
         if model != "3dof":
             # The enhanced optimum beside the plain 3DOF's (the paper's comparison).
             console.print("optimising the plain 3DOF for comparison")
-            plain = run_optimize(mission, out_dir / "plain_3dof", model="3dof")
+            plain = run_optimize(mission, out_dir / "plain_3dof", model="3dof",
+                                 starts=starts)
             extra_json, extra_markdown = plain_comparison(outcome, plain)
     except InputError as error:
         _fail_input(error)

@@ -347,6 +347,12 @@ class OptimizerSettings(Strict):
     tolerance: float = Field(default=1e-7, gt=0, lt=1)
     finite_difference_step: float = Field(default=1e-6, gt=0, lt=0.1)
     margin_scale_kg: float = Field(default=1000.0, gt=0)
+    # Multi-start (docs/optimization.md, "Local optima"): the first local solve starts from
+    # the mission's values; each further one from one of the best points of a space-filling
+    # scan of the variables' bounds. The best converged optimum is the result.
+    starts: int = Field(default=1, ge=1, le=64)
+    scan_samples: int = Field(default=256, ge=8, le=65536)
+    scan_seed: int = Field(default=0, ge=0)
 
 
 class Optimization(Strict):

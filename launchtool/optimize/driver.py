@@ -28,6 +28,7 @@ class OptimizationResult:
     initial: Evaluation
     optimality: float = math.nan  # first-order optimality at x (scaled units, see kkt_residual)
     active: list[str] | None = None  # constraints and bounds active at x
+    starts: list[dict] | None = None  # every local solve of a multi-start (see optimize)
 
 
 ProgressCallback = Callable[[int, float, float], None]
@@ -77,8 +78,99 @@ class _Cache:
 
 
 def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
-             progress: ProgressCallback | None = None) -> OptimizationResult:
-    """Maximise the propellant margin subject to the target and placards."""
+             progress: ProgressCallback | None = None,
+             log: Callable[[str], None] | None = None) -> OptimizationResult:
+    """Maximise the propellant margin subject to the target and placards: one local solve
+    from the mission's values, then, with ``settings.starts`` > 1, further local solves from
+    the best points of a scan of the bounds (``scan_starts``). The result is the best
+    converged optimum (the first solve's when none converges); every solve is listed in
+    ``OptimizationResult.starts``."""
+    begin = time.perf_counter()
+    result = solve_locally(nlp, settings, progress, restore=True)
+    solves = [("mission values", result)]
+    if settings.starts > 1:
+        for label, x0 in scan_starts(nlp, settings, settings.starts - 1):
+            if log is not None:
+                log(f"local solve from {label}")
+            solves.append((label, solve_locally(nlp.restarted(x0), settings, progress,
+                                                restore=True)))
+        converged = [(k, r) for k, (_, r) in enumerate(solves) if _feasible_optimum(r)]
+        if converged:
+            # Best margin; on a tie (within the report's 0.1 kg) the earlier solve.
+            best = max(r.evaluation.margin_kg for _, r in converged)
+            result = next(r for _, r in converged if r.evaluation.margin_kg >= best - 0.05)
+    result.starts = [
+        {"start": label, "converged": _feasible_optimum(r), "status": r.evaluation.status,
+         # Negative: insertion only by burning past an empty tank (NLP continuation).
+         "margin_kg": r.evaluation.margin_kg if r.evaluation.status == "inserted" else None,
+         "iterations": r.iterations, "first_order_optimality": r.optimality,
+         "message": r.message, "x": [float(v) for v in r.x]}
+        for label, r in solves]
+    result.initial = solves[0][1].initial
+    result.iterations = sum(r.iterations for _, r in solves)
+    result.trajectories = nlp.counters.trajectories
+    result.wall_s = time.perf_counter() - begin
+    return result
+
+
+def _feasible_optimum(result: OptimizationResult) -> bool:
+    """A converged solve whose optimum is a flight: inserted on target with propellant left."""
+    return (result.success and result.evaluation.status == "inserted"
+            and result.evaluation.margin_kg >= 0.0 and worst_violation(result.evaluation) <= 1.0)
+
+
+def scan_starts(nlp: TrajectoryNLP, settings: OptimizerSettings, count: int
+                ) -> list[tuple[str, np.ndarray]]:
+    """The ``count`` best of ``settings.scan_samples`` scrambled-Sobol points (seed
+    ``settings.scan_seed``) spread over the free variables' bounds: flights that insert,
+    ranked by their worst constraint violation (fixed variables keep the mission's
+    values). Deterministic: the same points on every machine."""
+    from scipy.stats import qmc
+
+    free = nlp.free
+    unit = qmc.Sobol(len(free), scramble=True, seed=settings.scan_seed).random(
+        settings.scan_samples)
+    xs = np.repeat(nlp.x_initial[None], settings.scan_samples, axis=0)
+    xs[:, free] = nlp.lower[free] + unit * (nlp.upper[free] - nlp.lower[free])
+    evaluations = nlp.evaluate(xs)
+    rank = [(worst_violation(e), k) for k, e in enumerate(evaluations)
+            if e.status == "inserted" and math.isfinite(worst_violation(e))]
+    return [(f"scan point {k} ({violation:.3g} tolerances off)", xs[k])
+            for violation, k in sorted(rank)[:count]]
+
+
+RESTORE_ABOVE = 1.0  # tolerances: a start missing the target by more is restored first
+RESTORE_EVALUATIONS = 60  # Jacobians of the restoration's least squares, at most
+
+
+def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds) -> np.ndarray:
+    """A point near ``z0`` that meets the target and placards, or comes closest: bounded
+    least squares (trust-region reflective) on the scaled equality residuals and the
+    violated part of the inequalities, the margin ignored. SLSQP started far off trades
+    margin against violation in its merit function and can stall; this first walks onto
+    (or toward) the constraint surface."""
+    from scipy.optimize import least_squares
+
+    def violations(z: np.ndarray) -> np.ndarray:
+        _, eq, ineq = cache.at(z)
+        return np.concatenate([eq, np.minimum(ineq, 0.0)])
+
+    def jacobian(z: np.ndarray) -> np.ndarray:
+        _, jac_eq, jac_ineq = cache.gradients(z)
+        _, _, ineq = cache.at(z)
+        return np.vstack([jac_eq, jac_ineq * (np.asarray(ineq) < 0.0)[:, None]])
+
+    fit = least_squares(violations, z0, jac=jacobian, bounds=(bounds.lb, bounds.ub),
+                        method="trf", x_scale="jac", max_nfev=RESTORE_EVALUATIONS)
+    return fit.x
+
+
+def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
+                  progress: ProgressCallback | None = None,
+                  restore: bool = False) -> OptimizationResult:
+    """One local optimisation from the NLP's start: maximise the propellant margin subject
+    to the target and placards. With ``restore``, a start that misses the target by more
+    than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``)."""
     start = time.perf_counter()
     cache = _Cache(nlp, settings)
     free = nlp.free
@@ -87,6 +179,8 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
     cache.at(z0)
     initial = cache.evaluation
     assert initial is not None
+    if restore and worst_violation(initial) > RESTORE_ABOVE:
+        z0 = restore_feasibility(cache, z0, bounds)
     n_eq = len(cache.values[1])
     n_ineq = len(cache.values[2])
     iteration = [0]

@@ -13,7 +13,7 @@ forward differences computed as one parallel batch of perturbed trajectories.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -68,7 +68,8 @@ class TrajectoryNLP:
 
     def __init__(self, problem: Problem, info: ProblemInfo, bindings: list[VariableBinding],
                  freeze_steps: bool = True, handover: Handover | None = None,
-                 continuation: bool = True):
+                 continuation: bool = True, counters: Counters | None = None):
+        self._arguments = (problem, info, freeze_steps, handover, continuation)
         self.info = info
         if continuation:
             # The final stage burns on past an empty tank: the margin continues smoothly
@@ -77,7 +78,7 @@ class TrajectoryNLP:
                 integration=problem.integration._replace(burn_past_depletion=True))
         self.handover = handover or start_of(problem)
         self.bindings = bindings
-        self.counters = Counters()
+        self.counters = counters or Counters()
         mission = info.mission
         assert mission.target is not None
         self.target = mission.target
@@ -102,6 +103,15 @@ class TrajectoryNLP:
         final = info.final_elements
         self.final_isp_s = float(np.mean([info.vehicle.elements[e].effective_isp_s()
                                           for e in final]))
+
+    def restarted(self, x_initial: np.ndarray) -> TrajectoryNLP:
+        """The same NLP started from ``x_initial`` (physical units, all variables): step
+        counts frozen at that start's flight, work counted in the same counters."""
+        problem, info, freeze_steps, handover, continuation = self._arguments
+        bindings = [replace(b, initial=float(x))
+                    for b, x in zip(self.bindings, x_initial, strict=True)]
+        return TrajectoryNLP(problem, info, bindings, freeze_steps, handover, continuation,
+                             self.counters)
 
     # -- batches ------------------------------------------------------------------------
     def _run(self, xs: np.ndarray) -> BatchResult:

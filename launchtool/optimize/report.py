@@ -36,6 +36,10 @@ def report_document(outcome: OptimizeOutcome) -> dict[str, Any]:
         "first_order_optimality_note": "largest gradient component of the Lagrangian over "
         "the free scaled variables (objective -margin/margin_scale_kg); near 0 at a KKT point",
         "active_constraints": result.active,
+        # Every local solve of a multi-start; the result is the best converged one.
+        "local_solves": [{**solve, "first_order_optimality":
+                          finite_or_none(solve["first_order_optimality"])}
+                         for solve in result.starts or []],
         "function_evaluations": result.trajectories,
         "wall_s": result.wall_s,
         # A figure from a non-converged optimisation is not a result.
@@ -86,6 +90,16 @@ def report_markdown(document: dict[str, Any], extra: str = "") -> str:
     ]
     if margin is not None and initial is not None:
         lines.append(f"Margin gained over the initial guess: **{margin - initial:+.1f} kg**.")
+    solves = document.get("local_solves") or []
+    if len(solves) > 1:
+        lines += ["", "## Local solves", "",
+                  "The best converged local optimum is the result (docs/optimization.md). A "
+                  "negative margin is a stationary point that inserts only by burning past "
+                  "an empty tank: not a flight.", "",
+                  markdown_table(["start", "converged", "margin kg", "iterations", "message"],
+                                 [[s["start"], "yes" if s["converged"] else "no",
+                                   fmt(s["margin_kg"], 1), str(s["iterations"]), s["message"]]
+                                  for s in solves])]
     lines += ["", "## Variables", ""]
     rows = [[v["name"], f"`{v['target']}`", fmt(v["initial"], 5), fmt(v["value"], 5),
              f"[{fmt(v['lower'])}, {fmt(v['upper'])}]",

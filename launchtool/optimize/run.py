@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -50,10 +51,14 @@ def check_optimisable(info_mission, mission_path: Path) -> None:
 
 def run_optimize(mission_path: Path, out_dir: Path, model: str = "3dof",
                  progress: ProgressCallback | None = None,
-                 prepared: tuple[Problem, ProblemInfo] | None = None) -> OptimizeOutcome:
+                 prepared: tuple[Problem, ProblemInfo] | None = None,
+                 starts: int | None = None,
+                 log: Callable[[str], None] | None = None) -> OptimizeOutcome:
     """Optimise a mission's steering and write steering, trajectory and reports to out_dir.
 
-    ``prepared`` is the mission already compiled for ``model`` (saves reading it again).
+    ``prepared`` is the mission already compiled for ``model`` (saves reading it again);
+    ``starts`` overrides the mission's ``optimization.optimizer.starts``; ``log`` receives
+    one line per further local solve of a multi-start.
     """
     problem, info = prepared or prepare(mission_path, model=model)[:2]
     mission = info.mission
@@ -67,7 +72,10 @@ def run_optimize(mission_path: Path, out_dir: Path, model: str = "3dof",
     initial = fly(builder.case(initial_x), info, record=False, model=model)
     nlp = TrajectoryNLP(problem, info, bindings)
     assert mission.optimization is not None
-    result = optimize(nlp, mission.optimization.optimizer, progress)
+    settings = mission.optimization.optimizer
+    if starts is not None:
+        settings = settings.model_copy(update={"starts": starts})
+    result = optimize(nlp, settings, progress, log)
     steering_path = out_dir / "optimized_steering.yaml"
     write_text_atomic(steering_path, yaml.safe_dump(steering_document(mission, bindings,
                                                                       result.x),
@@ -78,5 +86,11 @@ def run_optimize(mission_path: Path, out_dir: Path, model: str = "3dof",
     residuals = trajectory_residuals(final)
     converged = (result.success and final.status == "inserted"
                  and all(r.satisfied for r in residuals))
+    if result.success and final.status == "propellant_depleted" and result.evaluation.margin_kg < 0:
+        # A KKT point of the NLP, whose margin continues below zero past an empty tank.
+        result.message = (
+            f"a local optimum that needs {-result.evaluation.margin_kg:.1f} kg more propellant "
+            f"than the final stage holds: other steering does better; search more starts "
+            f"(--starts 4, docs/optimization.md) or start closer [{result.message}]")
     return OptimizeOutcome(result, bindings, initial, final, residuals, converged,
                            steering_path)

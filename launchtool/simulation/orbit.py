@@ -50,8 +50,11 @@ def orbit_conditions(r: np.ndarray, v: np.ndarray, time_s: float, earth: EarthMo
         "altitude_m": altitude,
         "radius_m": r_norm,
         "speed_mps": v_norm,
-        "flight_path_angle_deg": math.degrees(math.asin(float(np.dot(r, v)) / (r_norm * v_norm))),
-        "inclination_deg": math.degrees(math.acos(max(-1.0, min(1.0, h_vec[2] / h_norm)))),
+        # atan2 form: exact at any angle, including a vertical flight (asin of a rounded
+        # ratio just above 1 would raise).
+        "flight_path_angle_deg": math.degrees(math.atan2(float(np.dot(r, v)), h_norm)),
+        "inclination_deg": math.degrees(math.acos(max(-1.0, min(1.0, h_vec[2] / h_norm))))
+        if h_norm > 0 else math.nan,
         "semi_major_axis_m": sma,
         "eccentricity": ecc,
         "perigee_altitude_m": sma * (1 - ecc) - a_ref if bounded else math.nan,
