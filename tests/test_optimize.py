@@ -321,9 +321,10 @@ def test_point_mass_drag_vehicle_optimises(tmp_path: Path, vacuum_nlp: Trajector
 def test_multi_start_reaches_the_same_optimum_from_every_start(mission_copy: Path) -> None:
     """The sample mission has other local optima (stationary points at bound vertices that
     insert only by burning past an empty tank, and a feasible one ~780 kg worse): from the
-    mission's guess, from 15 % and 85 % of every range and from two random interior points
-    (fixed seed), a 4-start optimisation reaches the same margin within 0.5 kg and the same
-    variables within 1e-3 of their scales."""
+    mission's guess, from every variable at its lower and at its upper bound, from 15 % and
+    85 % of every range and from two random interior points (fixed seed), a 4-start
+    optimisation reaches the same margin within 0.5 kg and the same variables within 1e-3 of
+    their scales."""
     mission = mission_copy / "heavy_185km.yaml"
     data = yaml.safe_load(mission.read_text())
     variables = data["optimization"]["variables"]
@@ -331,7 +332,7 @@ def test_multi_start_reaches_the_same_optimum_from_every_start(mission_copy: Pat
     upper = np.array([v["upper"] for v in variables])
     scale = np.array([v.get("scale", 1.0) for v in variables])
     rng = np.random.default_rng(1)
-    starts = [None, lower + 0.15 * (upper - lower), lower + 0.85 * (upper - lower),
+    starts = [None, lower, upper, lower + 0.15 * (upper - lower), lower + 0.85 * (upper - lower),
               lower + rng.uniform(0.2, 0.8, lower.size) * (upper - lower),
               lower + rng.uniform(0.2, 0.8, lower.size) * (upper - lower)]
     outcomes = []

@@ -86,14 +86,13 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
     converged optimum (the first solve's when none converges); every solve is listed in
     ``OptimizationResult.starts``."""
     begin = time.perf_counter()
-    result = solve_locally(nlp, settings, progress, restore=True)
+    result = _solve_resized(nlp, settings, progress, log)
     solves = [("mission values", result)]
     if settings.starts > 1:
         for label, x0 in scan_starts(nlp, settings, settings.starts - 1):
             if log is not None:
                 log(f"local solve from {label}")
-            solves.append((label, solve_locally(nlp.restarted(x0), settings, progress,
-                                                restore=True)))
+            solves.append((label, _solve_resized(nlp.restarted(x0), settings, progress, log)))
         converged = [(k, r) for k, (_, r) in enumerate(solves) if _feasible_optimum(r)]
         if converged:
             # Best margin; on a tie (within the report's 0.1 kg) the earlier solve.
@@ -110,6 +109,30 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
     result.iterations = sum(r.iterations for _, r in solves)
     result.trajectories = nlp.counters.trajectories
     result.wall_s = time.perf_counter() - begin
+    return result
+
+
+RESIZE_PASSES = 3  # re-solves with step counts re-frozen at the last optimum, at most
+
+
+def _solve_resized(nlp: TrajectoryNLP, settings: OptimizerSettings,
+                   progress: ProgressCallback | None, log: Callable[[str], None] | None
+                   ) -> OptimizationResult:
+    """A local solve (restored first if far off), repeated from its end point with the step
+    counts frozen there while any phase flew coarser than the mission's sizing asks: from a
+    far start the frozen steps are those of a very different flight."""
+    result = solve_locally(nlp, settings, progress, restore=True)
+    iterations = result.iterations
+    for _ in range(RESIZE_PASSES):
+        coarse = nlp.coarser_than_sized(result.x)
+        if not coarse or not result.success:
+            break
+        if log is not None:
+            log(f"re-solving with steps sized at this point ({', '.join(coarse)} too coarse)")
+        nlp = nlp.restarted(result.x)
+        result = solve_locally(nlp, settings, progress, restore=True)
+        iterations += result.iterations
+    result.iterations = iterations
     return result
 
 

@@ -33,6 +33,7 @@ from launchtool.simulation.targets import (
     target_fields,
 )
 
+SIZING_SLACK = 0.8  # a frozen phase may take steps up to 1/0.8 of the mission's step_s
 SCALED_CLIP = 1e3  # tolerances: far violations are compressed smoothly beyond this
 
 
@@ -91,7 +92,9 @@ class TrajectoryNLP:
         self.problem = problem
         self.builder = CaseBuilder(problem, info, bindings)
         self.implied = implied_placards(mission, self.handover.phase)
+        self._sized: Problem | None = None  # the mission's own step sizing, when frozen
         if freeze_steps:
+            self._sized = problem
             # Fix each phase's step count at the initial guess's (phases it never reached
             # keep run-time sizing).
             steps = self._run(self.x_initial[None]).steps[0]
@@ -112,6 +115,19 @@ class TrajectoryNLP:
                     for b, x in zip(self.bindings, x_initial, strict=True)]
         return TrajectoryNLP(problem, info, bindings, freeze_steps, handover, continuation,
                              self.counters)
+
+    def coarser_than_sized(self, x: np.ndarray) -> list[str]:
+        """Phases whose frozen step count is below SIZING_SLACK of what the mission's own
+        sizing gives at ``x`` (physical units): frozen at a start far from ``x``, a phase
+        that grew long would be flown in too few steps there."""
+        if self._sized is None:
+            return []
+        sized = propagate_cases([CaseBuilder(self._sized, self.info, self.bindings).case(x)],
+                                start=self.handover).steps[0]
+        self.counters.trajectories += 1
+        frozen = self.problem.phases.steps
+        return [self.info.mission.phases[p].name for p in range(len(frozen))
+                if frozen[p] > 0 and sized[p] > 0 and frozen[p] < SIZING_SLACK * sized[p]]
 
     # -- batches ------------------------------------------------------------------------
     def _run(self, xs: np.ndarray) -> BatchResult:

@@ -493,9 +493,11 @@ def _locate_in_step(dyn, integration, phase, kind, value, t, h, g_a, g_b, ps, ws
 def _march_to_event(dyn, integration, phase, kind, value, t, y, limit, coarse, ps, ws):
     """March at the bracketing step until the event function changes sign.
 
-    Returns ``(found, length, rate, state_ok)``: the event's time into the phase from the
+    Returns ``(found, length, rate, stop)``: the event's time into the phase from the
     step's Hermite interpolant and the event function's rate there, or the distance
-    marched when it was not found.
+    marched when it was not found; ``stop`` is STATUS_IMPACT when the march went below
+    ground first (a falling vehicle can reach any speed), STATUS_DIVERGED when the state
+    stopped being finite, else STATUS_RUNNING.
     """
     stages, auxes, work = ws
     aux = auxes[0]
@@ -505,31 +507,38 @@ def _march_to_event(dyn, integration, phase, kind, value, t, y, limit, coarse, p
     derivative(dyn, phase, t, y_a, ps, stages[K_A], aux, work, True)
     g0 = event_value(dyn, integration, kind, value, y_a, aux)
     if g0 >= 0.0 and kind != END_ALTITUDE:
-        return True, 0.0, 0.0, True
+        return True, 0.0, 0.0, STATUS_RUNNING
     tau = 0.0
     g_a = g0
     while tau < limit - 1e-12:
         h = min(coarse, limit - tau)
         rk4_rest(dyn, phase, t + tau, y_a, h, ps, stages, K_A, auxes[1], work, y_b)
         if not _state_ok(y_b):
-            return False, tau, 0.0, False
+            return False, tau + h, 0.0, STATUS_DIVERGED
         derivative(dyn, phase, t + tau + h, y_b, ps, stages[K_B], aux, work, True)
+        if aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M and kind != END_ALTITUDE:
+            return False, tau + h, 0.0, STATUS_IMPACT
         g_b = event_value(dyn, integration, kind, value, y_b, aux)
         if (g_b >= 0.0 and g_a < 0.0) or (kind == END_ALTITUDE and g_b * g0 <= 0.0):
             step, rate = _locate_in_step(dyn, integration, phase, kind, value, t + tau, h,
                                          g_a, g_b, ps, ws)
-            return True, tau + step, rate, True
+            return True, tau + step, rate, STATUS_RUNNING
         tau += h
         copy_into(y_a, y_b)
         copy_into(stages[K_A], stages[K_B])
         g_a = g_b
-    return False, tau, 0.0, True
+    return False, tau, 0.0, STATUS_RUNNING
 
 
 @hot
-def _land_on_event(dyn, integration, phase, kind, value, t_end, rate, ps, ws, y_end):
+def _land_on_event(dyn, integration, phase, kind, value, t_end, rate, ps, ws, y_end,
+                   back_s, ahead_s):
     """Secant steps of RK4 from the phase's end state ``y_end`` onto the event (in place);
     returns the time moved (s) and whether the state stayed finite.
+
+    The move stays within ``[-back_s, ahead_s]`` (the bracketing step, and never before the
+    phase's start): at a grazing crossing the event function's rate is near zero and an
+    unbounded secant step would jump to another root, or out of the phase.
 
     ``auxes[0]`` and ``stages[K1]`` hold the end point's derived quantities and derivative
     (the last evaluation of :func:`integrate_phase`)."""
@@ -547,6 +556,9 @@ def _land_on_event(dyn, integration, phase, kind, value, t_end, rate, ps, ws, y_
         correction = -g / rate
         if abs(correction) < LENGTH_TOLERANCE_S:
             break
+        correction = min(max(moved + correction, -back_s), ahead_s) - moved
+        if correction == 0.0:
+            break  # pinned at the edge of the bracket: the crossing grazes zero
         moved += correction
         rk4_rest(dyn, phase, t_end, start, moved, ps, stages, K1, auxes[1], work, y_end)
         if not _state_ok(y_end):
@@ -633,6 +645,7 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
         steps = table.steps[p]
         phase_status = STATUS_RUNNING
         rate = 0.0
+        coarse = 0.0  # bracketing step of an event phase
         event = kind >= END_HEATING_BELOW
         if not event:
             if kind == END_TIME:
@@ -658,10 +671,11 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
             coarse = BRACKET_STEPS * step_nominal
             if steps > 0:
                 coarse = BRACKET_STEPS * max(step_nominal, table.max_duration_s[p] / steps)
-            found, length, rate, finite = _march_to_event(
+            found, length, rate, stop = _march_to_event(
                 dyn, integration, phase, kind, value, t, y, limit, coarse, ps, ws)
             if not found:
-                phase_status = STATUS_DEPLETED if limit == depletion else STATUS_TIME_LIMIT
+                phase_status = stop if stop != STATUS_RUNNING else (
+                    STATUS_DEPLETED if limit == depletion else STATUS_TIME_LIMIT)
         if steps <= 0:
             steps = max(1, int(np.ceil(length / step_nominal - 1e-9)))
         ps[PS_LENGTH] = length
@@ -680,11 +694,13 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
                 and length > 0.0):
             # Land exactly on the event from the phase's end (a step of ~1e-5 s).
             moved, finite = _land_on_event(dyn, integration, phase, kind, value, t + length,
-                                           rate, ps, ws, y_end)
+                                           rate, ps, ws, y_end, min(coarse, length), coarse)
             length += moved
             _record(rec_t, rec_y, rec_aux, rec_phase, row + steps, t + length, y_end, aux, p)
             if not finite:
                 integration_status = STATUS_DIVERGED
+            elif aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M:
+                integration_status = STATUS_IMPACT
         for k in range(0, SU_PLACARDS, 2):
             if local[k] > summary[k]:
                 summary[k] = local[k]
