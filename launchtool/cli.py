@@ -200,6 +200,118 @@ def compare(
 
 
 @app.command()
+def dispersions(
+    mission: MissionArg,
+    dispersions_file: Annotated[Path | None, typer.Option(
+        "--dispersions", help="Dispersion YAML (default: the mission's dispersions block)")
+    ] = None,
+    samples: Annotated[int | None, typer.Option(min=1, help="Samples (default: the file's, "
+                                                "else 2000)")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="Seed (default: the file's, "
+                                             "else 0)")] = None,
+    model: Annotated[str, typer.Option(help="3dof or enhanced")] = "3dof",
+    steering: Annotated[Path | None, typer.Option(
+        help="Steering YAML to disperse (default: optimise the mission first)")] = None,
+    mode: Annotated[str, typer.Option(help="open_loop, retarget or guided")] = "retarget",
+    sampling: Annotated[str, typer.Option(help="random, lhs or sobol")] = "random",
+    workers: Annotated[int | None, typer.Option(min=1, help="Worker processes (default: "
+                                                "all cores)")] = None,
+    out: Annotated[Path | None, typer.Option(help="Output folder")] = None,
+    resume: Annotated[bool, typer.Option(help="Finish an interrupted run")] = False,
+    only: Annotated[int | None, typer.Option(min=0, help="Fly sample I alone and write its "
+                                             "history")] = None,
+) -> None:
+    """Monte Carlo dispersion set: margin statistics, flight performance reserve, placards."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
+    from launchtool.config.files import load_mission
+    from launchtool.dispersions.report import write_report
+    from launchtool.dispersions.run import PlanError, run_dispersions
+    from launchtool.outputs.hdf5 import write_trajectories
+
+    console = Console(stderr=True, highlight=False)
+    bar = Progress(TextColumn("samples"), BarColumn(), MofNCompleteColumn(),
+                   TextColumn("{task.fields[rate]}"), TimeRemainingColumn(), console=console,
+                   transient=False)
+    task = bar.add_task("samples", total=None, rate="")
+    clock = [0.0]
+
+    def progress(done: int, total: int, flown: int) -> None:
+        import time as _time
+
+        if flown == 0:
+            clock[0] = _time.perf_counter()
+            bar.start()
+        elapsed = _time.perf_counter() - clock[0]
+        rate = f"{flown / elapsed:.1f} samples/s" if flown and elapsed > 0 else ""
+        bar.update(task, completed=done, total=total, rate=rate)
+
+    try:
+        name = load_mission(mission, steering).mission.name
+        out_dir = out or default_output(name, "dispersions")
+        run = run_dispersions(mission, out_dir, dispersions_path=dispersions_file,
+                              samples=samples, seed=seed, model=model, steering_path=steering,
+                              mode=mode, sampling=sampling, workers=workers, resume=resume,
+                              only=only, progress=None if only is not None else progress,
+                              log=console.print)
+    except InputError as error:
+        bar.stop()
+        _fail_input(error)
+    except PlanError as error:
+        bar.stop()
+        typer.echo(f"error: {error}", err=True)
+        raise typer.Exit(1) from None
+    bar.stop()
+    if only is not None:
+        from launchtool.dispersions.flight import SAMPLE_STATUS
+
+        assert run.only_flight is not None
+        path = out_dir / f"sample_{only}.h5"
+        write_trajectories(path, {"trajectory": run.only_flight})
+        row = {k: v[0] for k, v in run.table.items() if k != "q_alpha_envelope"}
+        status = SAMPLE_STATUS[int(row["status"])]
+        typer.echo(f"sample {only}: {status}, propellant margin "
+                   f"{row['propellant_margin_kg']:.3f} kg")
+        for key, value in row.items():
+            if key not in ("status", "index"):
+                typer.echo(f"  {key} = {value!r}")
+        typer.echo(f"  history: {path}")
+        return
+    document = write_report(run, out_dir)
+    run_store = out_dir / ".chunks"
+    import shutil
+
+    shutil.rmtree(run_store, ignore_errors=True)
+    margin = document["propellant_margin_kg"]
+    fpr = document["flight_performance_reserve_kg"]
+    success = document["success_probability"]
+    by_status = ", ".join(f"{k} {v}" for k, v in document["samples"]["by_status"].items())
+    typer.echo(f"{document['samples']['completed']} samples ({document['mode']}, "
+               f"{document['model']}): {by_status}")
+    typer.echo(f"propellant margin: nominal {document['nominal_propellant_margin_kg']:.1f} kg, "
+               f"mean {margin['mean']:.1f} kg, std {margin['std']:.1f} kg, "
+               f"min {margin['min']:.1f} kg")
+    if fpr["established"]:
+        typer.echo(f"flight performance reserve: {fpr['fpr_kg']:.1f} kg "
+                   f"(p {fpr['probability']}, confidence {fpr['confidence']}); "
+                   f"3-sigma Gaussian {fpr['gaussian_fpr_kg']:.1f} kg")
+    else:
+        typer.echo(f"flight performance reserve: not established ({fpr['note']}); "
+                   f"3-sigma Gaussian {fpr['gaussian_fpr_kg']:.1f} kg")
+    typer.echo(f"success probability {success['estimate']:.4f} (lower bound "
+               f"{success['lower_bound']:.4f} at {success['confidence']:.0%}); "
+               f"{document['samples_per_s']:.1f} samples/s, {document['wall_s']:.1f} s")
+    typer.echo(f"  report: {out_dir / 'report.md'}  samples: {out_dir / 'dispersions.h5'}")
+
+
+@app.command()
 def validate(mission: MissionArg) -> None:
     """Check a mission and the files it names, then exit."""
     from launchtool.simulation.run import prepare

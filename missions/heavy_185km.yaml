@@ -90,3 +90,41 @@ optimization:
     - {name: core1_pitch_rate, target: core1_burn.rate_deg_s, lower: -1.5, upper: 0.5, scale: 0.1}
     - {name: core2_pitch_rate, target: core2_burn.rate_deg_s, lower: -1.5, upper: 1.0, scale: 0.1}
   optimizer: {method: SLSQP, max_iterations: 300}
+# Monte Carlo dispersions (`launchtool dispersions`): 3-sigma levels of the kind published
+# for large solid and liquid vehicles (sources and reasoning in docs/dispersions.md).
+dispersions:
+  samples: 2000
+  seed: 0
+  wind: {choose_from: ../winds/cape_winter_set/}
+  # The plan is optimised in the season's mean wind (the design wind above is a stressing
+  # profile for placard checks, far from most of the set).
+  plan_wind: ../winds/cape_winter_mean.csv
+  entries:
+    - {target: elements.srm.thrust_scale, name: srm_thrust, perturbation: multiplicative, three_sigma: 0.01}
+    - {target: elements.srm.isp_scale, name: srm_isp, perturbation: multiplicative, three_sigma: 0.005}
+    - {target: elements.srm.propellant_mass_kg, name: srm_load, perturbation: multiplicative, three_sigma: 0.005}
+    - {target: elements.srm.dry_mass_kg, name: srm_dry, perturbation: multiplicative, three_sigma: 0.01}
+    - {target: elements.core1.thrust_scale, name: core1_thrust, perturbation: multiplicative, three_sigma: 0.01}
+    - {target: elements.core1.flow_scale, name: core1_flow, perturbation: multiplicative, three_sigma: 0.01}
+    - {target: elements.core1.propellant_mass_kg, name: core1_load, perturbation: multiplicative, three_sigma: 0.005}
+    - {target: elements.core1.dry_mass_kg, name: core1_dry, perturbation: multiplicative, three_sigma: 0.01}
+    - {target: elements.core2.thrust_scale, name: core2_thrust, perturbation: multiplicative, three_sigma: 0.01}
+    - {target: elements.core2.isp_scale, name: core2_isp, perturbation: multiplicative, three_sigma: 0.003}
+    - {target: elements.core2.propellant_mass_kg, name: core2_load, perturbation: multiplicative, three_sigma: 0.005}
+    - {target: elements.core2.dry_mass_kg, name: core2_dry, perturbation: multiplicative, three_sigma: 0.01}
+    - {target: payload_mass_kg, name: payload, perturbation: additive, three_sigma: 50.0}
+    - {target: aero.stack.axial_scale, name: stack_axial, perturbation: multiplicative, three_sigma: 0.10}
+    - {target: aero.stack.normal_scale, name: stack_normal, perturbation: multiplicative, three_sigma: 0.10}
+    - {target: aero.core.axial_scale, name: core_axial, perturbation: multiplicative, three_sigma: 0.10}
+    - target: atmosphere.density_scale
+      name: density
+      perturbation: multiplicative
+      three_sigma: 0.05           # at the weight-1 altitudes
+      profile: {altitude_m: [0.0, 10000.0, 30000.0, 60000.0], weight: [0.6, 0.4, 1.0, 2.0]}
+    - {target: wind.speed_scale, name: wind_speed, perturbation: multiplicative, three_sigma: 0.15}
+    - {target: launch_site.azimuth_deg, name: azimuth, perturbation: additive, distribution: uniform, lower: -0.05, upper: 0.05}
+  correlations:
+    # One engine's thrust and flow move together (a mixture-ratio or chamber-pressure
+    # shift changes both); Isp = thrust / flow varies less than either.
+    - entries: [core1_thrust, core1_flow]
+      matrix: [[1.0, 0.8], [0.8, 1.0]]

@@ -21,12 +21,11 @@ from launchtool.config.files import LoadedMission, load_mission
 from launchtool.config.loading import read_yaml_mapping
 from launchtool.errors import InputError
 from launchtool.optimize.driver import OptimizationResult, ProgressCallback, optimize
-from launchtool.optimize.nlp import TrajectoryNLP
 from launchtool.optimize.run import check_optimisable, run_optimize
+from launchtool.optimize.upper_stage import first_open_phase, upper_stage_nlp
 from launchtool.optimize.variables import (
     CaseBuilder,
     VariableBinding,
-    bind_variables,
     steering_document,
 )
 from launchtool.outputs.atomic import write_text_atomic
@@ -35,7 +34,6 @@ from launchtool.simulation.run import (
     Trajectory,
     attitude_command_history,
     fly,
-    handover_at,
     resample_history,
 )
 from launchtool.simulation.targets import trajectory_residuals
@@ -72,15 +70,6 @@ class CompareOutcome:
     window_s: tuple[float, float]
     metrics: dict[str, dict[str, float]]
     margin_component_kg: dict[str, float]
-
-
-def first_open_phase(mission) -> int:
-    """Index of the first phase after first-stage (closed-loop) flight."""
-    closed = [phase.closed_loop for phase in mission.phases]
-    if not any(closed) or all(closed):
-        raise InputError(None, "phases", "compare needs closed_loop first-stage phases "
-                         "followed by open-loop phases")
-    return closed.index(False)
 
 
 def first_stage_metrics(runs: dict[str, Trajectory], window_s: tuple[float, float]
@@ -136,20 +125,8 @@ def _reoptimise_upper_stage(plan: Plan, trajectory: Trajectory, phase: int, out_
     """Re-optimise the variables of phases from ``phase`` on, in the 3DOF, from the state the
     trajectory hands over there; write the combined steering file."""
     problem, info = plan.problem("3dof")
-    handover, theta, psi = handover_at(trajectory, phase, problem)
-    problem = problem._replace(steering=problem.steering._replace(theta0_rad=theta,
-                                                                  psi0_rad=psi))
     current = {b.binding.path: x for b, x in zip(plan.bindings, plan.x, strict=True)}
-    bindings = [b for b in bind_variables(info.mission, problem, info, from_current=True)
-                if b.kind != "azimuth" and b.phase >= phase]
-    if not bindings:
-        raise InputError(str(info.mission_path), "optimization.variables",
-                         "compare re-optimises the upper stage, but no variable steers a "
-                         "phase after first-stage flight")
-    # Start from the plan's values (the mission's, where the plan did not set them).
-    bindings = [VariableBinding(b.variable, b.binding, current.get(b.binding.path, b.initial))
-                for b in bindings]
-    nlp = TrajectoryNLP(problem, info, bindings, handover=handover)
+    nlp, bindings = upper_stage_nlp(problem, info, trajectory, phase, current)
     assert info.mission.optimization is not None
     settings = info.mission.optimization.optimizer
     result = optimize(nlp, settings.model_copy(update={"tolerance": UPPER_STAGE_TOLERANCE}))

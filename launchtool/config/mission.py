@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from launchtool.config.dispersions import DispersionSet
 from launchtool.config.vehicle import Strict
 
 # Constants of WGS-84 (NIMA TR8350.2) and the EGM96 J2, the defaults of every mission.
@@ -392,6 +393,7 @@ class Mission(Strict):
     phases: list[Phase] = Field(min_length=1)
     optimization: Optimization | None = None
     rotational: RotationalOptions = RotationalOptions()
+    dispersions: DispersionSet | None = None  # `launchtool dispersions` (docs/dispersions.md)
 
     @field_validator("name")
     @classmethod

@@ -37,6 +37,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from launchtool.numerics import interp_table
+
 # --------------------------------------------------------------------------------------------
 # Public selector constants for ``atmosphere_properties``.
 # --------------------------------------------------------------------------------------------
@@ -459,17 +461,30 @@ class Atmosphere(NamedTuple):
     density0_kg_m3: float
     scale_height_m: float
     temperature_K: float
+    # Density multiplier against geometric altitude: rows altitude (m), multiplier; held
+    # constant beyond the ends (one column: the same everywhere). Dispersions draw it.
+    density_scale: np.ndarray  # (2, n)
 
 
 def compile_atmosphere(model: str, density0_kg_m3: float, scale_height_m: float,
-                       temperature_K: float) -> Atmosphere:
-    """Record of an atmosphere by model name (``us76``, ``exponential`` or ``none``)."""
+                       temperature_K: float, density_scale: np.ndarray | None = None
+                       ) -> Atmosphere:
+    """Record of an atmosphere by model name (``us76``, ``exponential`` or ``none``);
+    ``density_scale`` is the (2, n) multiplier profile (default: 1 everywhere)."""
+    scale = np.array([[0.0], [1.0]]) if density_scale is None else density_scale
     return Atmosphere(ATMOSPHERE_CODES[model], float(density0_kg_m3), float(scale_height_m),
-                      float(temperature_K))
+                      float(temperature_K), np.ascontiguousarray(scale, dtype=np.float64))
 
 
 @numba.njit(cache=True, inline="always")
 def air_at(atmosphere: Atmosphere, altitude_m: float) -> tuple[float, float, float, float]:
-    """:func:`atmosphere_properties` of the mission's atmosphere at a geometric altitude."""
-    return atmosphere_properties(atmosphere.model, altitude_m, atmosphere.density0_kg_m3,
-                                 atmosphere.scale_height_m, atmosphere.temperature_K)
+    """:func:`atmosphere_properties` of the mission's atmosphere at a geometric altitude,
+    the density times the multiplier profile (pressure and temperature unchanged: a
+    dispersed density is a different air mass at the same state, as range-reference
+    atmosphere dispersions are given)."""
+    temperature, pressure, density, sound = atmosphere_properties(
+        atmosphere.model, altitude_m, atmosphere.density0_kg_m3, atmosphere.scale_height_m,
+        atmosphere.temperature_K)
+    scale = atmosphere.density_scale
+    return temperature, pressure, density * interp_table(altitude_m, scale, 1, 0,
+                                                         scale.shape[1]), sound

@@ -11,7 +11,21 @@ Paths:
 - ``launch_site.azimuth_deg``;
 - ``payload_mass_kg``;
 - ``elements.NAME.FIELD`` of a vehicle element: ``dry_mass_kg``, ``propellant_mass_kg``, and
-  the multipliers ``thrust_scale`` and ``flow_scale`` of its thrust and mass flow.
+  the multipliers ``thrust_scale`` and ``flow_scale`` of its thrust and mass flow, and
+  ``isp_scale`` (thrust at the same flow);
+- ``aero.SET.axial_scale`` / ``aero.SET.normal_scale``: multipliers of an aerodynamic set's
+  axial (or drag) coefficients, power on and off, and of its normal-force (or lift) slope;
+- ``atmosphere.density_scale``: a density multiplier, the same at every altitude or, with a
+  profile of weights ``w(h)``, ``1 + (value - 1) w(h)``;
+- ``wind.speed_scale``: a multiplier of the wind profile's speed; ``wind.profile``: the index
+  of one profile of a wind set (see :func:`bind_wind_choice`);
+- ``autopilot.attitude_gain_scale``, ``autopilot.rate_gain_scale``,
+  ``autopilot.lass_gain_scale``: multipliers of the scheduled gain coefficients of the pitch
+  loop (enhanced model);
+- ``mass_properties.cg_offset_m``: added to the centre of gravity's distance from the nose
+  (enhanced model).
+
+Multipliers compose: two bindings scaling the same thing multiply.
 """
 
 from __future__ import annotations
@@ -27,6 +41,8 @@ from launchtool.errors import InputError
 from launchtool.guidance.steering import SP_A, SP_B, SP_YAW, SP_YAW_GIVEN, ST_PITCH, ST_YAW
 from launchtool.simulation.problem import Problem, ProblemInfo
 from launchtool.simulation.records import launch_frame
+from launchtool.vehicle.aerodynamics import AC_CA_OFF, AC_CA_ON, AC_CNA, AE_COUNT, AE_START
+from launchtool.vehicle.mass_properties import MP_XCG
 from launchtool.vehicle.propulsion import (
     CURVE_MDOT,
     CURVE_THRUST,
@@ -58,7 +74,16 @@ LAW_FIELDS: dict[tuple[str, str], tuple[int, float, bool]] = {
     ("linear_tangent", "yaw_deg"): (SP_YAW, DEG, True),
 }
 TABLE_FIELDS = ("pitch_deg", "yaw_deg")
-ELEMENT_FIELDS = ("dry_mass_kg", "propellant_mass_kg", "thrust_scale", "flow_scale")
+ELEMENT_FIELDS = ("dry_mass_kg", "propellant_mass_kg", "thrust_scale", "flow_scale",
+                  "isp_scale")
+AERO_PATH = re.compile(r"^aero\.(?P<set>[^.]+)\.(?P<field>axial_scale|normal_scale)$")
+DENSITY = "atmosphere.density_scale"
+WIND_SCALE = "wind.speed_scale"
+WIND_PROFILE = "wind.profile"
+CG_OFFSET = "mass_properties.cg_offset_m"
+AUTOPILOT_GAINS = {"autopilot.attitude_gain_scale": 1, "autopilot.rate_gain_scale": 2,
+                   "autopilot.lass_gain_scale": 3}  # rows of PitchLoop.schedule
+ROTATIONAL_PATHS = (CG_OFFSET, *AUTOPILOT_GAINS)
 
 
 @dataclass(frozen=True)
@@ -73,6 +98,9 @@ class Binding:
     current: float  # the value the mission holds, in the file's unit
     phase_name: str = ""
     field: str = ""
+    # atmosphere.density_scale: (altitude_m, weight) rows of its profile, None: constant
+    profile: np.ndarray | None = None
+    choices: tuple = ()  # wind.profile: the Wind records to choose from
 
 
 def bind(mission: Mission, problem: Problem, info: ProblemInfo, path: str, file: str,
@@ -86,6 +114,27 @@ def bind(mission: Mission, problem: Problem, info: ProblemInfo, path: str, file:
                        "launch_site", "azimuth_deg")
     if path == PAYLOAD:
         return Binding(path, "payload", -1, -1, 1.0, mission.payload_mass_kg)
+    if path in (DENSITY, WIND_SCALE):
+        return Binding(path, "density" if path == DENSITY else "wind_scale", -1, -1, 1.0, 1.0)
+    if path in ROTATIONAL_PATHS:
+        if info.model == "3dof":
+            raise InputError(file, where, f"{path} acts on the pitch loop of the rotational "
+                             "models: use --model enhanced")
+        if path == CG_OFFSET:
+            return Binding(path, "cg", -1, -1, 1.0, 0.0)
+        return Binding(path, "autopilot", -1, AUTOPILOT_GAINS[path], 1.0, 1.0)
+    if path == WIND_PROFILE:
+        raise InputError(file, where, "a wind profile is chosen with wind: {choose_from: "
+                         "FOLDER}, not a value")
+    aero = AERO_PATH.match(path)
+    if aero is not None:
+        names = [a.name for a in info.vehicle.aerodynamics]
+        if aero["set"] not in names:
+            raise InputError(file, where, f"{aero['set']!r} is not an aerodynamic set of the "
+                             f"vehicle (sets: {names})")
+        return Binding(path, "aero", names.index(aero["set"]),
+                       0 if aero["field"] == "axial_scale" else 1, 1.0, 1.0, aero["set"],
+                       aero["field"])
     element = ELEMENT_PATH.match(path)
     if element is not None:
         name, field = element["element"], element["field"]
@@ -102,7 +151,9 @@ def bind(mission: Mission, problem: Problem, info: ProblemInfo, path: str, file:
     names = info.phase_names
     if match is None or match["phase"] not in names:
         raise InputError(file, where, f"{path!r} is not PHASE.FIELD of a phase of this "
-                         f"mission, {AZIMUTH}, {PAYLOAD} or elements.NAME.FIELD")
+                         f"mission, {AZIMUTH}, {PAYLOAD}, elements.NAME.FIELD, "
+                         f"aero.SET.axial_scale|normal_scale, {DENSITY}, {WIND_SCALE}, "
+                         f"{CG_OFFSET} or autopilot.*_gain_scale")
     p = names.index(match["phase"])
     law = mission.phases[p].steering
     field = match["field"]
@@ -136,8 +187,30 @@ def apply(problem: Problem, info: ProblemInfo, bindings: list[Binding],
     propulsion = problem.propulsion
     elements = inert = curves = None
     y0 = None
+    aero_curves = density = wind_table = wind_scale = schedule = mass_table = None
     for binding, value in zip(bindings, values, strict=True):
         si = float(value) * binding.factor
+        if binding.kind in DISPERSION_KINDS:
+            if binding.kind == "aero":
+                aero_curves = problem.aero.curves.copy() if aero_curves is None else aero_curves
+                row = problem.aero.sets[binding.phase]
+                columns = slice(int(row[AE_START]), int(row[AE_START] + row[AE_COUNT]))
+                for curve in ((AC_CA_ON, AC_CA_OFF) if binding.index == 0 else (AC_CNA,)):
+                    aero_curves[curve, columns] *= si
+            elif binding.kind == "density":
+                density = _density_profile(binding, si, density)
+            elif binding.kind == "wind_choice":
+                wind_table = binding.choices[int(round(si))].table
+            elif binding.kind == "wind_scale":
+                wind_scale = si * (1.0 if wind_scale is None else wind_scale)
+            elif binding.kind == "autopilot":
+                schedule = problem.pitch_loop.schedule.copy() if schedule is None else schedule
+                schedule[binding.index] *= si
+            else:  # cg
+                mass_table = (problem.mass_properties.table.copy() if mass_table is None
+                              else mass_table)
+                mass_table[MP_XCG] += si
+            continue
         if binding.kind == "law":
             parameters = steering.parameters.copy() if parameters is None else parameters
             parameters[binding.phase, binding.index] = si
@@ -178,12 +251,11 @@ def apply(problem: Problem, info: ProblemInfo, bindings: list[Binding],
                 curves = propulsion.curves.copy() if curves is None else curves
                 start = int(elements[e, EL_TAB_START])
                 columns = slice(start, start + int(elements[e, EL_TAB_COUNT]))
-                row = CURVE_THRUST if field == "thrust_scale" else CURVE_MDOT
-                original = problem.propulsion.curves[row, columns]
-                curves[row, columns] = original * si
+                row = CURVE_MDOT if field == "flow_scale" else CURVE_THRUST
+                curves[row, columns] *= si
             else:
-                column = EL_THRUST_VAC if field == "thrust_scale" else EL_MDOT
-                elements[e, column] = problem.propulsion.elements[e, column] * si
+                column = EL_MDOT if field == "flow_scale" else EL_THRUST_VAC
+                elements[e, column] *= si
     if parameters is not None or table is not None or frame is not None:
         steering = steering._replace(
             parameters=steering.parameters if parameters is None else parameters,
@@ -194,5 +266,45 @@ def apply(problem: Problem, info: ProblemInfo, bindings: list[Binding],
             elements=propulsion.elements if elements is None else elements,
             inert_mass_kg=propulsion.inert_mass_kg if inert is None else inert,
             curves=propulsion.curves if curves is None else curves)
-    return problem._replace(steering=steering, propulsion=propulsion,
-                            initial_state=problem.initial_state if y0 is None else y0)
+    problem = problem._replace(steering=steering, propulsion=propulsion,
+                               initial_state=problem.initial_state if y0 is None else y0)
+    if aero_curves is not None:
+        problem = problem._replace(aero=problem.aero._replace(curves=aero_curves))
+    if density is not None:
+        problem = problem._replace(atmosphere=problem.atmosphere._replace(
+            density_scale=density))
+    if wind_table is not None or wind_scale is not None:
+        table = (problem.wind.table if wind_table is None else wind_table).copy()
+        if wind_scale is not None:
+            table[1:] *= wind_scale
+        problem = problem._replace(wind=problem.wind._replace(table=table))
+    if schedule is not None:
+        problem = problem._replace(pitch_loop=problem.pitch_loop._replace(schedule=schedule))
+    if mass_table is not None:
+        problem = problem._replace(mass_properties=problem.mass_properties._replace(
+            table=mass_table))
+    return problem
+
+
+DISPERSION_KINDS = ("aero", "density", "wind_choice", "wind_scale", "autopilot", "cg")
+
+
+def _density_profile(binding: Binding, multiplier: float, current: np.ndarray | None
+                     ) -> np.ndarray:
+    """The (2, n) density-multiplier table of a draw, composed with ``current``."""
+    if binding.profile is None:
+        table = np.array([[0.0], [multiplier]])
+    else:
+        altitude, weight = binding.profile
+        table = np.vstack([altitude, 1.0 + (multiplier - 1.0) * weight])
+    if current is None:
+        return table
+    # Compose on the union of the two grids.
+    grid = np.union1d(table[0], current[0])
+    return np.vstack([grid, np.interp(grid, table[0], table[1])
+                      * np.interp(grid, current[0], current[1])])
+
+
+def bind_wind_choice(winds: list, path: str = WIND_PROFILE) -> Binding:
+    """A binding whose value is the index of one of ``winds`` (Wind records)."""
+    return Binding(path, "wind_choice", -1, -1, 1.0, 0.0, choices=tuple(winds))

@@ -1,0 +1,157 @@
+"""The dispersion file: what a Monte Carlo set perturbs, and how (docs/dispersions.md).
+
+A ``dispersions:`` block of the mission, or a separate YAML file (the same block, at top level
+or under a ``dispersions:`` key). Each entry names a mission path (the bindings of
+:mod:`launchtool.simulation.bindings`) and a distribution of its perturbation; the wind is a
+discrete choice among the profiles of a folder.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from launchtool.config.vehicle import Strict
+
+
+class DensityProfile(Strict):
+    """Weights of a density multiplier against altitude: the multiplier at altitude h is
+    ``1 + (m - 1) w(h)`` for a draw m (linear in between, constant beyond the ends)."""
+
+    altitude_m: list[float] = Field(min_length=1)
+    weight: list[float] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _rows(self) -> DensityProfile:
+        if len(self.altitude_m) != len(self.weight):
+            raise ValueError("altitude_m and weight need the same length")
+        if any(b <= a for a, b in zip(self.altitude_m, self.altitude_m[1:], strict=False)):
+            raise ValueError("altitude_m must increase")
+        return self
+
+
+class DispersionEntry(Strict):
+    """One dispersed input. The perturbation d is drawn from ``distribution``; the flown
+    value is ``nominal * (1 + d)`` (multiplicative) or ``nominal + d`` (additive, in the
+    target's own unit)."""
+
+    target: str
+    name: str | None = None  # column name in the outputs (default: the target path)
+    perturbation: Literal["multiplicative", "additive"]
+    distribution: Literal["normal", "truncated_normal", "uniform"] = "normal"
+    mean: float = 0.0  # of the perturbation (a bias)
+    sigma: float | None = Field(default=None, gt=0)
+    three_sigma: float | None = Field(default=None, gt=0)
+    lower: float | None = None  # uniform and truncated normal: bounds of the perturbation
+    upper: float | None = None
+    profile: DensityProfile | None = None  # atmosphere.density_scale only
+
+    @property
+    def column(self) -> str:
+        """The name of this input in the outputs."""
+        return self.name or self.target
+
+    @property
+    def sigma_value(self) -> float:
+        """The standard deviation (normal forms)."""
+        return self.sigma if self.sigma is not None else float(self.three_sigma or 0.0) / 3.0
+
+    @model_validator(mode="after")
+    def _parameters(self) -> DispersionEntry:
+        spread = (self.sigma is not None) + (self.three_sigma is not None)
+        if self.distribution in ("normal", "truncated_normal") and spread != 1:
+            raise ValueError(f"a {self.distribution} entry needs exactly one of sigma and "
+                             "three_sigma")
+        if self.distribution == "uniform" and spread:
+            raise ValueError("a uniform entry takes lower and upper, not sigma")
+        bounded = self.distribution in ("uniform", "truncated_normal")
+        if bounded and (self.lower is None or self.upper is None or self.upper <= self.lower):
+            raise ValueError(f"a {self.distribution} entry needs lower < upper")
+        if not bounded and (self.lower is not None or self.upper is not None):
+            raise ValueError("lower and upper belong to uniform and truncated_normal entries")
+        if (self.distribution == "truncated_normal"
+                and not self.lower < self.mean < self.upper):  # type: ignore[operator]
+            raise ValueError("a truncated normal's mean must lie between lower and upper")
+        if self.profile is not None and self.target != "atmosphere.density_scale":
+            raise ValueError("a profile belongs to target atmosphere.density_scale")
+        return self
+
+
+class WindChoice(Strict):
+    """One profile of a wind set per sample: uniformly, or with weights by file name."""
+
+    choose_from: str  # a folder of profiles, relative to the file that names it
+    weights: dict[str, float] | None = None  # file name (with or without suffix) -> weight
+    name: str = "wind_profile"
+
+
+class Correlation(Strict):
+    """Inputs drawn together through a Gaussian copula with this correlation matrix."""
+
+    entries: list[str] = Field(min_length=2)  # column names
+    matrix: list[list[float]]
+
+    @model_validator(mode="after")
+    def _matrix(self) -> Correlation:
+        n = len(self.entries)
+        if len(set(self.entries)) != n:
+            raise ValueError("a correlation group names each entry once")
+        matrix = np.array(self.matrix, dtype=float)
+        if matrix.shape != (n, n):
+            raise ValueError(f"matrix must be {n} x {n} for {n} entries")
+        if not np.allclose(matrix, matrix.T, atol=1e-12) or not np.allclose(np.diag(matrix), 1):
+            raise ValueError("matrix must be symmetric with a unit diagonal")
+        if np.any(np.abs(matrix) > 1.0):
+            raise ValueError("correlations lie in [-1, 1]")
+        try:
+            np.linalg.cholesky(matrix)
+        except np.linalg.LinAlgError:
+            raise ValueError("matrix is not positive definite") from None
+        return self
+
+
+class RetargetSettings(Strict):
+    """The per-sample upper-stage re-optimisation (mode retarget)."""
+
+    max_iterations: int = Field(default=40, ge=1, le=1000)
+    tolerance: float = Field(default=1e-6, gt=0, lt=1)
+
+
+class DispersionSet(Strict):
+    """A Monte Carlo dispersion set."""
+
+    samples: int | None = Field(default=None, ge=1, le=10_000_000)
+    seed: int | None = Field(default=None, ge=0)
+    entries: list[DispersionEntry] = Field(default_factory=list)
+    wind: WindChoice | None = None
+    # The wind the nominal plan is optimised and flown in (a file, relative to the file that
+    # names it; default: the mission's): plan on the season's mean, disperse over its set.
+    plan_wind: str | None = None
+    correlations: list[Correlation] = Field(default_factory=list)
+    # Flight performance reserve: the margin exceeded with this probability, at this confidence.
+    probability: float = Field(default=0.99865, gt=0, lt=1)
+    confidence: float = Field(default=0.90, gt=0, lt=1)
+    retarget: RetargetSettings = RetargetSettings()
+
+    @model_validator(mode="after")
+    def _names(self) -> DispersionSet:
+        columns = [e.column for e in self.entries]
+        if self.wind is not None:
+            columns.append(self.wind.name)
+        duplicates = sorted({c for c in columns if columns.count(c) > 1})
+        if duplicates:
+            raise ValueError(f"input names must be unique: {duplicates} repeat (give a name)")
+        if not columns:
+            raise ValueError("the set disperses nothing: give entries or a wind choice")
+        grouped: list[str] = []
+        for group in self.correlations:
+            for name in group.entries:
+                if name not in columns or name == (self.wind.name if self.wind else None):
+                    raise ValueError(f"correlation entry {name!r} is not a dispersed entry")
+            grouped += group.entries
+        if len(set(grouped)) != len(grouped):
+            raise ValueError("an entry may belong to one correlation group only")
+        return self
+

@@ -1,0 +1,158 @@
+"""Executors fly chunks of sample indices and hand back tables; a chunk store commits them.
+
+One interface (:class:`Executor`: chunks in, ``(chunk id, table)`` out as they complete) so
+a distributed engine can replace the local one without a second code path. The store
+writes each finished chunk to its own file (temporary name, fsync, rename), so a run killed
+at any moment loses at most the chunks in flight, and ``--resume`` flies only the rest.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import multiprocessing
+import os
+import shutil
+from collections.abc import Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from launchtool.dispersions.flight import JobSpec, SampleFlyer
+from launchtool.errors import InputError
+
+
+class Executor(Protocol):
+    """Flies chunks of sample indices; yields each chunk's table as it completes."""
+
+    def run(self, spec: JobSpec, chunks: dict[int, np.ndarray]
+            ) -> Iterator[tuple[int, dict[str, np.ndarray]]]: ...
+
+
+class SerialExecutor:
+    """In this process, chunk after chunk (a flyer may be handed in, already built)."""
+
+    def __init__(self, flyer: SampleFlyer | None = None):
+        self.flyer = flyer
+
+    def run(self, spec: JobSpec, chunks: dict[int, np.ndarray]
+            ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
+        flyer = self.flyer or SampleFlyer(spec)
+        for k, indices in chunks.items():
+            yield k, flyer.fly_chunk(indices)
+
+
+_WORKER: SampleFlyer | None = None
+
+
+def _start_worker(spec: JobSpec) -> None:
+    global _WORKER
+    _WORKER = SampleFlyer(spec)
+
+
+def _fly_chunk(indices: np.ndarray) -> dict[str, np.ndarray]:
+    assert _WORKER is not None
+    return _WORKER.fly_chunk(indices)
+
+
+class ProcessExecutor:
+    """``workers`` spawned processes, each with its own compiled flyer and one numba
+    thread (the processes are the parallelism). The numba cache must be warm before: the
+    caller flies one sample first, so no worker compiles."""
+
+    def __init__(self, workers: int):
+        self.workers = workers
+
+    def run(self, spec: JobSpec, chunks: dict[int, np.ndarray]
+            ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
+        previous = os.environ.get("NUMBA_NUM_THREADS")
+        os.environ["NUMBA_NUM_THREADS"] = "1"  # read by the spawned interpreters
+        try:
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(self.workers, mp_context=context,
+                                     initializer=_start_worker, initargs=(spec,)) as pool:
+                pending = {pool.submit(_fly_chunk, indices): k for k, indices in chunks.items()}
+                while pending:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        yield pending.pop(future), future.result()
+        finally:
+            if previous is None:
+                os.environ.pop("NUMBA_NUM_THREADS", None)
+            else:
+                os.environ["NUMBA_NUM_THREADS"] = previous
+
+
+def local_executor(workers: int, flyer: SampleFlyer | None = None) -> Executor:
+    """Serial for one worker, processes for more."""
+    return SerialExecutor(flyer) if workers <= 1 else ProcessExecutor(workers)
+
+
+def split(samples: int, chunk_size: int) -> dict[int, np.ndarray]:
+    """Chunk id -> sample indices (consecutive)."""
+    return {k: np.arange(start, min(start + chunk_size, samples))
+            for k, start in enumerate(range(0, samples, chunk_size))}
+
+
+def input_hash(files: list[Path], settings: dict) -> str:
+    """SHA-256 over the bytes of every input file (by name) and the run's settings."""
+    digest = hashlib.sha256()
+    for path in sorted({Path(p) for p in files}, key=str):
+        digest.update(str(path).encode())
+        digest.update(path.read_bytes())
+    digest.update(json.dumps(settings, sort_keys=True, default=str).encode())
+    return digest.hexdigest()
+
+
+class ChunkStore:
+    """Finished chunks of one run under ``folder`` with a manifest of its input hash."""
+
+    def __init__(self, folder: Path, digest: str, resume: bool):
+        self.folder = folder
+        manifest = folder / "manifest.json"
+        if resume:
+            if not manifest.is_file():
+                raise InputError(str(folder), "--resume", "no interrupted run to resume here")
+            recorded = json.loads(manifest.read_text()).get("input_hash")
+            if recorded != digest:
+                raise InputError(str(folder), "--resume", "the inputs changed since this run "
+                                 "began (input hash differs): start afresh without --resume")
+        else:
+            shutil.rmtree(folder, ignore_errors=True)
+            folder.mkdir(parents=True)
+            tmp = manifest.with_suffix(".tmp")
+            tmp.write_text(json.dumps({"input_hash": digest}) + "\n")
+            os.replace(tmp, manifest)
+
+    def _path(self, chunk: int) -> Path:
+        return self.folder / f"chunk_{chunk:06d}.npz"
+
+    def done(self) -> set[int]:
+        """Ids of the committed chunks."""
+        return {int(p.stem.split("_")[1]) for p in self.folder.glob("chunk_*.npz")}
+
+    def save(self, chunk: int, table: dict[str, np.ndarray]) -> None:
+        """Commit a chunk: temporary file, fsync, rename."""
+        final = self._path(chunk)
+        tmp = final.with_suffix(".tmp")
+        with open(tmp, "wb") as handle:
+            np.savez(handle, **table)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, final)
+
+    def load_all(self) -> dict[str, np.ndarray]:
+        """Every committed chunk's columns, concatenated in sample order."""
+        parts = []
+        for chunk in sorted(self.done()):
+            with np.load(self._path(chunk)) as data:
+                parts.append({name: data[name] for name in data.files})
+        table = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+        order = np.argsort(table["index"], kind="stable")
+        return {name: column[order] for name, column in table.items()}
+
+    def remove(self) -> None:
+        """Drop the chunks once the results are written."""
+        shutil.rmtree(self.folder, ignore_errors=True)

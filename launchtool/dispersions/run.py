@@ -1,0 +1,210 @@
+"""`launchtool dispersions`: plan, fly every sample in chunks, then the statistics."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from launchtool.config.files import load_mission, resolve
+from launchtool.config.loading import read_yaml_mapping
+from launchtool.dispersions.executor import ChunkStore, input_hash, local_executor, split
+from launchtool.dispersions.flight import MODES, JobSpec, SampleFlyer
+from launchtool.dispersions.inputs import load_dispersion_set
+from launchtool.dispersions.sampling import SAMPLINGS
+from launchtool.errors import InputError
+from launchtool.outputs.atomic import write_text_atomic
+from launchtool.simulation.run import Trajectory, fly
+
+DEFAULT_SAMPLES = 2000
+PLAN_STARTS = 4  # the nominal plan is optimised with a multi-start (docs/optimization.md)
+CHUNK_SIZE = {"open_loop": 50, "retarget": 10}
+
+
+@dataclass
+class DispersionRun:
+    """What a run produced (before the report is written)."""
+
+    spec: JobSpec
+    flyer: SampleFlyer
+    table: dict[str, np.ndarray]
+    nominal: Trajectory
+    nominal_margin_kg: float
+    input_hash: str
+    wall_s: float
+    flown_s: float  # wall time of the sample flights alone (this run's share)
+    flown_samples: int  # samples flown by this run (fewer on a resume)
+    plan_source: str
+    only_flight: Trajectory | None = None  # --only: the sample's recorded flight
+
+
+def _input_files(mission_path: Path, steering: Path | None, dispersions: Path | None
+                 ) -> list[Path]:
+    loaded = load_mission(mission_path, steering)
+    files = [mission_path, loaded.vehicle_path]
+    if loaded.wind_path is not None:
+        files.append(loaded.wind_path)
+    if steering is not None:
+        files.append(steering)
+    dispersion, source = load_dispersion_set(loaded.mission.dispersions, mission_path,
+                                             dispersions)
+    if dispersions is not None:
+        files.append(dispersions)
+    if dispersion.wind is not None:
+        folder = resolve(source, dispersion.wind.choose_from)
+        if folder.is_dir():
+            files += sorted(p for p in folder.iterdir() if p.is_file())
+    return files
+
+
+def check_options(mode: str, sampling: str, model: str) -> None:
+    """Refuse what this version cannot run (exit 2, before anything is written)."""
+    if mode not in MODES:
+        raise InputError(None, "--mode", f"unknown mode {mode!r} (modes: {', '.join(MODES)})")
+    if mode == "guided":
+        raise InputError(None, "--mode", "guided (closed-loop upper-stage guidance) is not "
+                         "available yet: use open_loop or retarget")
+    if sampling not in SAMPLINGS:
+        raise InputError(None, "--sampling", f"unknown sampling {sampling!r} "
+                         f"(available: {', '.join(SAMPLINGS)})")
+    if model not in ("3dof", "enhanced"):
+        raise InputError(None, "--model", f"dispersions fly 3dof or enhanced, not {model!r}")
+
+
+def run_dispersions(mission_path: Path, out_dir: Path, *, dispersions_path: Path | None = None,
+                    samples: int | None = None, seed: int | None = None, model: str = "3dof",
+                    steering_path: Path | None = None, mode: str = "retarget",
+                    sampling: str = "random", workers: int | None = None,
+                    resume: bool = False, only: int | None = None,
+                    progress: Callable[[int, int, int], None] | None = None,
+                    log: Callable[[str], None] | None = None) -> DispersionRun:
+    """Fly a dispersion set (or, with ``only``, that one sample alone, recorded).
+    ``progress(done, total, flown_now)`` follows the samples."""
+    begin = time.perf_counter()
+    check_options(mode, sampling, model)
+    loaded = load_mission(mission_path, steering_path)
+    dispersion, source = load_dispersion_set(loaded.mission.dispersions, mission_path,
+                                             dispersions_path)
+    files = _input_files(mission_path, steering_path, dispersions_path)
+    if dispersion.plan_wind is not None:
+        plan_wind = resolve(source, dispersion.plan_wind)
+        files.append(plan_wind)
+        mission_path = _planning_mission(mission_path, plan_wind, out_dir / "plan", source,
+                                         dispersions_path is None)
+    samples = samples or dispersion.samples or DEFAULT_SAMPLES
+    seed = dispersion.seed if seed is None else seed
+    seed = 0 if seed is None else seed
+    workers = workers or os.cpu_count() or 1
+    # Validate every input against the compiled mission before anything runs or is written.
+    probe = SampleFlyer(JobSpec(mission_path, steering_path, dispersions_path, model, mode,
+                                sampling, seed, samples, 0.0))
+    settings = {"samples": samples, "seed": seed, "model": model, "mode": mode,
+                "sampling": sampling, "steering_given": steering_path is not None}
+    digest = input_hash(files, settings)
+    plan, plan_source = _plan(mission_path, steering_path, out_dir, model,
+                              resume or only is not None, probe, log)
+    nominal_flyer = SampleFlyer(JobSpec(mission_path, plan, dispersions_path, model, mode,
+                                        sampling, seed, samples, 0.0))
+    nominal = fly(nominal_flyer.problem, nominal_flyer.info, record=True, model=model)
+    if nominal.status != "inserted":
+        raise InputError(str(mission_path), "steering", f"the undispersed plan does not reach "
+                         f"insertion ({nominal.status}): nothing to disperse")
+    spec = JobSpec(mission_path, plan, dispersions_path, model, mode, sampling, seed, samples,
+                   _envelope_end_s(nominal))
+    flyer = SampleFlyer(spec)
+    # The undispersed sample: the nominal margin as the mode measures it, and every
+    # compiled path warmed in this process (the numba cache) before fanning out.
+    nominal_row = flyer.fly_sample(None)[0]
+    nominal_margin = float(nominal_row["propellant_margin_kg"])
+    if only is not None:
+        if not 0 <= only < samples:
+            raise InputError(None, "--only", f"sample {only} is not in 0..{samples - 1}")
+        row, flight = flyer.fly_sample(flyer.draws(np.array([only]))[0])
+        table = flyer.table_of([only], [row])
+        return DispersionRun(spec, flyer, table, nominal, nominal_margin, digest,
+                             time.perf_counter() - begin, 0.0, 1, plan_source, flight)
+    store = ChunkStore(out_dir / ".chunks", digest, resume)
+    chunks = split(samples, CHUNK_SIZE.get(mode, 10))
+    done = store.done()
+    todo = {k: v for k, v in chunks.items() if k not in done}
+    finished = sum(len(chunks[k]) for k in done if k in chunks)
+    flown = 0
+    if progress is not None:
+        progress(finished, samples, 0)
+    start = time.perf_counter()
+    executor = local_executor(min(workers, max(1, len(todo))), flyer)
+    for k, table in executor.run(spec, todo):
+        store.save(k, table)
+        finished += len(chunks[k])
+        flown += len(chunks[k])
+        if progress is not None:
+            progress(finished, samples, flown)
+    flown_s = time.perf_counter() - start
+    table = store.load_all()
+    return DispersionRun(spec, flyer, table, nominal, nominal_margin, digest,
+                         time.perf_counter() - begin, flown_s, flown, plan_source)
+
+
+def _plan(mission_path: Path, steering_path: Path | None, out_dir: Path, model: str,
+          resume: bool, probe: SampleFlyer, log: Callable[[str], None] | None
+          ) -> tuple[Path | None, str]:
+    """The steering every sample starts from: the user's, or the mission optimised (kept in
+    ``out_dir/plan/``; a resumed run reuses it)."""
+    if steering_path is not None:
+        return steering_path, str(steering_path)
+    if probe.info.mission.optimization is None:
+        return None, "the mission's own steering (it declares no optimisation variables)"
+    from launchtool.optimize.run import run_optimize
+
+    plan_dir = out_dir / "plan"
+    plan = plan_dir / "optimized_steering.yaml"
+    if resume and plan.is_file():
+        return plan, f"{plan} (optimised by the interrupted run)"
+    if log is not None:
+        log(f"optimising {probe.info.mission.name} ({model}) for the nominal plan")
+    outcome = run_optimize(probe.spec.mission_path, plan_dir, model=model, starts=PLAN_STARTS)
+    if not outcome.converged:
+        raise PlanError(f"the nominal optimisation did not converge "
+                        f"({outcome.result.message}): no plan to disperse; give --steering")
+    return outcome.steering_path, f"{plan} (optimised: {outcome.final.propellant_margin_kg:.1f} kg)"
+
+
+class PlanError(Exception):
+    """The nominal plan could not be made (exit 1: a result, not an input error)."""
+
+
+def _planning_mission(mission_path: Path, plan_wind: Path, folder: Path, source: Path,
+                      block_in_mission: bool) -> Path:
+    """The mission flown in its planning wind, written to ``folder/mission.yaml`` (its file
+    paths made absolute, so it reads the same files from there)."""
+    if not plan_wind.is_file():
+        raise InputError(str(source), "dispersions.plan_wind" if block_in_mission
+                         else "plan_wind", f"wind file {plan_wind} not found")
+    data = read_yaml_mapping(mission_path)
+    data["vehicle"] = str(resolve(mission_path, data["vehicle"]).absolute())
+    data["wind"] = str(plan_wind.absolute())
+    block = data.get("dispersions")
+    if block_in_mission and isinstance(block, dict):
+        block["plan_wind"] = str(plan_wind.absolute())
+        wind = block.get("wind")
+        if isinstance(wind, dict) and isinstance(wind.get("choose_from"), str):
+            wind["choose_from"] = str(resolve(mission_path, wind["choose_from"]).absolute())
+    path = folder / "mission.yaml"
+    write_text_atomic(path, "# The mission in its planning wind (written by launchtool "
+                      "dispersions)\n" + yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _envelope_end_s(nominal: Trajectory) -> float:
+    """Where the q-alpha envelope ends: 20 % past the nominal's last second above 1 % of its
+    maximum dynamic pressure."""
+    h = nominal.history
+    q = h["dynamic_pressure"]
+    above = np.flatnonzero(q > 0.01 * np.max(q))
+    end = float(h["time"][above[-1]]) if above.size else float(h["time"][-1])
+    return float(np.ceil(min(1.2 * end, h["time"][-1])))

@@ -1,0 +1,85 @@
+"""Draws of a dispersion set: unit-cube points, correlation, marginal distributions.
+
+Every draw starts as a point u of the unit cube, one coordinate per input:
+
+- ``random``: sample i's coordinates come from its own generator,
+  ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(i,)))``, so any sample can be
+  drawn alone and no sample depends on how many there are or who computes it;
+- ``lhs`` / ``sobol``: a Latin hypercube or scrambled Sobol design of the whole set (seeded),
+  whose row i is sample i (a row then depends on the set's size, not on the workers).
+
+Correlated groups go through a Gaussian copula (z = L Phi^-1(u), u' = Phi(z), L the Cholesky
+factor of the group's matrix); each coordinate is then mapped through its marginal's inverse
+CDF. A discrete choice takes the first category whose cumulative weight exceeds u.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.special import ndtr, ndtri
+from scipy.stats import qmc, truncnorm
+
+from launchtool.config.dispersions import DispersionEntry, DispersionSet
+
+SAMPLINGS = ("random", "lhs", "sobol")
+# Keep u off 0 and 1 (a random draw of exactly 0 has the inverse normal CDF at -inf).
+U_FLOOR = 2.0**-60
+
+
+def unit_draws(dimensions: int, sampling: str, seed: int, indices: Sequence[int],
+               total: int) -> np.ndarray:
+    """Points of the unit cube, one row per sample index of ``indices`` (of ``total``)."""
+    indices = np.asarray(indices, dtype=np.int64)
+    if sampling == "random":
+        rows = [np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(int(i),)))
+                .random(dimensions) for i in indices]
+        units = np.array(rows).reshape(len(indices), dimensions)
+    elif sampling in ("lhs", "sobol"):
+        engine = (qmc.LatinHypercube(dimensions, seed=seed) if sampling == "lhs"
+                  else qmc.Sobol(dimensions, scramble=True, seed=seed))
+        with np.errstate(all="ignore"):
+            import warnings
+
+            with warnings.catch_warnings():  # Sobol balance warning for non-powers of 2
+                warnings.simplefilter("ignore")
+                design = engine.random(total)
+        units = design[indices]
+    else:
+        raise ValueError(f"unknown sampling {sampling!r}")
+    return np.clip(units, U_FLOOR, 1.0 - U_FLOOR)
+
+
+def correlate(units: np.ndarray, columns: list[str], dispersion: DispersionSet) -> np.ndarray:
+    """Apply each correlation group's Gaussian copula to its columns of ``units``."""
+    out = units.copy()
+    for group in dispersion.correlations:
+        where = [columns.index(name) for name in group.entries]
+        factor = np.linalg.cholesky(np.array(group.matrix, dtype=float))
+        z = ndtri(units[:, where]) @ factor.T
+        out[:, where] = np.clip(ndtr(z), U_FLOOR, 1.0 - U_FLOOR)
+    return out
+
+
+def perturbation(entry: DispersionEntry, u: np.ndarray) -> np.ndarray:
+    """The entry's perturbation d at unit-cube coordinates ``u`` (inverse CDF)."""
+    if entry.distribution == "normal":
+        return entry.mean + entry.sigma_value * ndtri(u)
+    assert entry.lower is not None and entry.upper is not None
+    if entry.distribution == "uniform":
+        return entry.lower + u * (entry.upper - entry.lower)
+    sigma = entry.sigma_value
+    a, b = (entry.lower - entry.mean) / sigma, (entry.upper - entry.mean) / sigma
+    return truncnorm.ppf(u, a, b, loc=entry.mean, scale=sigma)
+
+
+def choice(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Index of the category whose cumulative weight first exceeds ``u``."""
+    cumulative = np.cumsum(weights) / np.sum(weights)
+    return np.minimum(np.searchsorted(cumulative, u, side="right"), len(weights) - 1)
+
+
+def flown_value(entry: DispersionEntry, nominal: float, d: np.ndarray) -> np.ndarray:
+    """The value flown for perturbation ``d`` of a nominal value."""
+    return nominal * (1.0 + d) if entry.perturbation == "multiplicative" else nominal + d

@@ -1,0 +1,325 @@
+"""Statistics over Monte-Carlo dispersion samples.
+
+Pure functions over numpy arrays, returning plain Python values (JSON-ready):
+
+* exact (Clopper-Pearson) one-sided bounds on a binomial proportion;
+* the non-parametric order-statistic tolerance bound of Hanson & Beard, "Applying Monte Carlo
+  Simulation to Launch Vehicle Design and Requirements Verification", NASA/TP-2010-216447, and
+  the flight performance reserve (FPR) derived from it;
+* summaries of margins, exceedance probabilities, input sensitivities and insertion errors.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import stats
+
+#: Percentiles reported by :func:`margin_summary` (keys are the percentile as printed).
+SUMMARY_PERCENTILES: dict[str, float] = {
+    "0.135": 0.135, "1": 1.0, "5": 5.0, "50": 50.0, "95": 95.0, "99": 99.0,
+}
+
+#: Multiple of the sample standard deviation used for the Gaussian ("3-sigma") comparison figure.
+GAUSSIAN_SIGMAS = 3.0
+
+
+def _check_fraction(name: str, value: float) -> None:
+    if not 0.0 < value < 1.0:
+        raise ValueError(f"{name} must lie strictly between 0 and 1, got {value!r}")
+
+
+def _check_binomial(successes: int, trials: int, confidence: float) -> None:
+    if trials < 1:
+        raise ValueError(f"trials must be at least 1, got {trials!r}")
+    if not 0 <= successes <= trials:
+        raise ValueError(f"successes must lie in [0, trials={trials}], got {successes!r}")
+    _check_fraction("confidence", confidence)
+
+
+def _as_float_array(values: np.ndarray) -> np.ndarray:
+    return np.asarray(values, dtype=float).ravel()
+
+
+def clopper_pearson_lower(successes: int, trials: int, confidence: float) -> float:
+    """One-sided exact (Clopper-Pearson) lower confidence bound on a binomial proportion.
+
+    Returns the ``p_L`` with ``P(p >= p_L) >= confidence`` given ``successes`` out of
+    ``trials``: ``beta.ppf(1 - confidence, k, n - k + 1)``, and 0 when ``k == 0``.
+    """
+    _check_binomial(successes, trials, confidence)
+    if successes == 0:
+        return 0.0
+    return float(stats.beta.ppf(1.0 - confidence, successes, trials - successes + 1))
+
+
+def clopper_pearson_upper(successes: int, trials: int, confidence: float) -> float:
+    """One-sided exact (Clopper-Pearson) upper confidence bound on a binomial proportion.
+
+    Returns the ``p_U`` with ``P(p <= p_U) >= confidence`` given ``successes`` out of
+    ``trials``: ``beta.ppf(confidence, k + 1, n - k)``, and 1 when ``k == n``.
+    """
+    _check_binomial(successes, trials, confidence)
+    if successes == trials:
+        return 1.0
+    return float(stats.beta.ppf(confidence, successes + 1, trials - successes))
+
+
+def _rank_covers(k: int, n: int, probability: float, confidence: float) -> bool:
+    # The k-th smallest of n continuous samples is below the (1 - p) quantile exactly when at
+    # least k samples fall below it: P(Binomial(n, 1 - p) >= k).
+    return bool(stats.binom.sf(k - 1, n, 1.0 - probability) >= confidence)
+
+
+def order_statistic_index(n: int, probability: float, confidence: float) -> int | None:
+    """1-based rank of the order statistic that is a lower tolerance bound (Hanson & Beard).
+
+    The largest ``k`` such that the ``k``-th smallest of ``n`` samples lies below the
+    population's ``(1 - probability)`` quantile with probability at least ``confidence``,
+    i.e. ``P(Binomial(n, 1 - probability) >= k) >= confidence``. ``None`` when even the
+    smallest sample (``k = 1``) does not reach that confidence: too few samples.
+    """
+    _check_fraction("probability", probability)
+    _check_fraction("confidence", confidence)
+    if n < 0:
+        raise ValueError(f"n must be non-negative, got {n!r}")
+    if n == 0:
+        return None
+    # The binomial quantile gives the answer up to float rounding; the coverage is monotone
+    # decreasing in k, so walk from there to the exact boundary.
+    k = int(stats.binom.ppf(1.0 - confidence, n, 1.0 - probability)) + 1
+    k = min(max(k, 1), n)
+    while k >= 1 and not _rank_covers(k, n, probability, confidence):
+        k -= 1
+    if k == 0:
+        return None
+    while k < n and _rank_covers(k + 1, n, probability, confidence):
+        k += 1
+    return k
+
+
+def minimum_samples(probability: float, confidence: float) -> int:
+    """Smallest sample count for which :func:`order_statistic_index` returns a rank.
+
+    ``ceil(ln(1 - confidence) / ln(probability))``, corrected by the binomial criterion itself
+    so that the result agrees exactly with :func:`order_statistic_index`.
+    """
+    _check_fraction("probability", probability)
+    _check_fraction("confidence", confidence)
+    n = max(1, math.ceil(math.log1p(-confidence) / math.log(probability)))
+    while not _rank_covers(1, n, probability, confidence):
+        n += 1
+    while n > 1 and _rank_covers(1, n - 1, probability, confidence):
+        n -= 1
+    return n
+
+
+def flight_performance_reserve(
+    margins_kg: np.ndarray,
+    nominal_margin_kg: float,
+    probability: float = 0.99865,
+    confidence: float = 0.90,
+) -> dict:
+    """Flight performance reserve from dispersed propellant (or payload) margins.
+
+    The margin bound is the order statistic of :func:`order_statistic_index`: with
+    ``confidence``, at least ``probability`` of flights have a margin above it. The FPR is
+    ``nominal_margin_kg - bound``. Failed samples may be given as ``-inf`` or ``nan``; both
+    count as below any margin. The Gaussian figures (``3`` sample standard deviations of the
+    finite margins) are reported alongside for comparison only.
+
+    Returns a dict with ``probability``, ``confidence``, ``samples``, ``order_statistic_rank``,
+    ``margin_bound_kg``, ``fpr_kg``, ``established``, ``minimum_samples``, ``gaussian_fpr_kg``,
+    ``gaussian_margin_bound_kg`` and ``note``; unavailable values are ``None``.
+    """
+    margins = _as_float_array(margins_kg)
+    margins = np.where(np.isnan(margins), -np.inf, margins)
+    n = int(margins.size)
+    n_min = minimum_samples(probability, confidence)
+    rank = order_statistic_index(n, probability, confidence)
+    failures = int(np.count_nonzero(margins == -np.inf))
+
+    bound: float | None = None
+    fpr: float | None = None
+    if rank is None:
+        note = (f"Not established: {n} samples, at least {n_min} are needed for "
+                f"P={probability:g} at C={confidence:g}.")
+    else:
+        kth = float(np.partition(margins, rank - 1)[rank - 1])
+        if math.isfinite(kth):
+            bound = kth
+            fpr = float(nominal_margin_kg) - kth
+            note = (f"Established: margin bound is rank {rank} (ascending) of {n} samples "
+                    f"(P={probability:g}, C={confidence:g}).")
+        else:
+            # A failure at the bounding rank: the vehicle itself misses P at C, no reserve
+            # can be quoted.
+            note = (f"Not established: {failures} of {n} samples failed, so the margin at rank "
+                    f"{rank} (ascending) is a failure (P={probability:g}, C={confidence:g}).")
+
+    finite = margins[np.isfinite(margins)]
+    gaussian_fpr: float | None = None
+    gaussian_bound: float | None = None
+    if finite.size >= 2:
+        sigma = float(np.std(finite, ddof=1))
+        gaussian_fpr = GAUSSIAN_SIGMAS * sigma
+        gaussian_bound = float(np.mean(finite)) - GAUSSIAN_SIGMAS * sigma
+
+    return {
+        "probability": float(probability),
+        "confidence": float(confidence),
+        "samples": n,
+        "order_statistic_rank": rank,
+        "margin_bound_kg": bound,
+        "fpr_kg": fpr,
+        "established": bound is not None,
+        "minimum_samples": n_min,
+        "gaussian_fpr_kg": gaussian_fpr,
+        "gaussian_margin_bound_kg": gaussian_bound,
+        "note": note,
+    }
+
+
+def margin_summary(margins_kg: np.ndarray) -> dict:
+    """Count, mean, standard deviation (ddof=1), extremes and percentiles of the finite margins.
+
+    ``percentiles`` maps the keys of :data:`SUMMARY_PERCENTILES` to numpy's linear
+    percentiles. Values are ``None`` when there are no finite margins (``std`` also when
+    there is only one).
+    """
+    values = _as_float_array(margins_kg)
+    finite = values[np.isfinite(values)]
+    count = int(finite.size)
+    if count == 0:
+        return {"count": 0, "mean": None, "std": None, "min": None, "max": None,
+                "percentiles": dict.fromkeys(SUMMARY_PERCENTILES)}
+    pct = np.percentile(finite, list(SUMMARY_PERCENTILES.values()), method="linear")
+    return {
+        "count": count,
+        "mean": float(np.mean(finite)),
+        "std": float(np.std(finite, ddof=1)) if count >= 2 else None,
+        "min": float(np.min(finite)),
+        "max": float(np.max(finite)),
+        "percentiles": {key: float(v) for key, v in zip(SUMMARY_PERCENTILES, pct, strict=True)},
+    }
+
+
+def exceedance(values: np.ndarray, limit: float, confidence: float = 0.90) -> dict:
+    """Probability that a dispersed quantity exceeds ``limit``, with an exact upper bound.
+
+    Every sample counts: ``nan`` (a failed sample) counts as exceeding, ``+inf`` exceeds and
+    ``-inf`` does not. Returns ``probability`` (fraction exceeding), ``count`` (number
+    exceeding), ``samples``, ``upper_bound`` (one-sided Clopper-Pearson upper bound at
+    ``confidence``), and ``max``, ``p99``, ``p50`` of the finite values (``None`` if none).
+    """
+    data = _as_float_array(values)
+    n = int(data.size)
+    count = int(np.count_nonzero(np.isnan(data) | (data > limit)))
+    finite = data[np.isfinite(data)]
+    if finite.size:
+        p99, p50 = np.percentile(finite, [99.0, 50.0])
+        vmax: float | None = float(np.max(finite))
+        p99_f: float | None = float(p99)
+        p50_f: float | None = float(p50)
+    else:
+        vmax = p99_f = p50_f = None
+    return {
+        "probability": count / n if n else None,
+        "count": count,
+        "samples": n,
+        "upper_bound": clopper_pearson_upper(count, n, confidence) if n else None,
+        "max": vmax,
+        "p99": p99_f,
+        "p50": p50_f,
+    }
+
+
+def _standardise(x: np.ndarray) -> np.ndarray:
+    return (x - x.mean()) / x.std(ddof=1)
+
+
+def sensitivity(inputs: dict[str, np.ndarray], output: np.ndarray) -> list[dict]:
+    """Sensitivity of a dispersed output to each dispersed input.
+
+    Uses the samples where the output and every input are finite. For each input: ``name``,
+    ``spearman`` and ``pearson`` correlation with the output, ``standardised_coefficient``
+    (SRC: coefficient of a least-squares fit of the standardised output on all standardised
+    inputs), ``variance_share`` (``SRC**2 / sum(SRC**2) * R**2``, the part of the output
+    variance the linear model attributes to the input) and the fit's ``r_squared``. Constant
+    inputs get zeros. With fewer than ``len(inputs) + 2`` samples, or a constant output, the
+    regression values are ``None``. Sorted by ``variance_share`` (else ``|spearman|``)
+    descending.
+    """
+    y = _as_float_array(output)
+    names = list(inputs)
+    if not names:
+        return []
+    columns = [_as_float_array(inputs[name]) for name in names]
+    for name, col in zip(names, columns, strict=True):
+        if col.size != y.size:
+            raise ValueError(f"input {name!r} has {col.size} samples, output has {y.size}")
+    mask = np.isfinite(y)
+    for col in columns:
+        mask &= np.isfinite(col)
+    y = y[mask]
+    columns = [col[mask] for col in columns]
+    n = int(y.size)
+
+    y_varies = n >= 2 and bool(np.ptp(y) > 0.0)
+    varies = [n >= 2 and bool(np.ptp(col) > 0.0) for col in columns]
+    rows = []
+    for name, col, col_varies in zip(names, columns, varies, strict=True):
+        if n < 2:
+            spearman = pearson = None
+        elif not (col_varies and y_varies):
+            # Correlation is undefined (scipy returns nan); no co-variation means 0.
+            spearman = pearson = 0.0
+        else:
+            spearman = float(stats.spearmanr(col, y).statistic)
+            pearson = float(np.corrcoef(col, y)[0, 1])
+        rows.append({"name": name, "spearman": spearman, "pearson": pearson,
+                     "standardised_coefficient": None, "variance_share": None,
+                     "r_squared": None})
+
+    if n >= len(names) + 2 and y_varies:
+        used = [i for i, v in enumerate(varies) if v]
+        z = _standardise(y)
+        src = np.zeros(len(names))
+        r_squared = 0.0
+        if used:
+            design = np.column_stack([_standardise(columns[i]) for i in used])
+            coef, *_ = np.linalg.lstsq(design, z, rcond=None)
+            src[used] = coef
+            residual = z - design @ coef
+            r_squared = float(1.0 - residual @ residual / (z @ z))
+        total = float(src @ src)
+        for row, s in zip(rows, src, strict=True):
+            row["standardised_coefficient"] = float(s)
+            row["variance_share"] = float(s * s / total * r_squared) if total > 0.0 else 0.0
+            row["r_squared"] = r_squared
+        rows.sort(key=lambda r: r["variance_share"], reverse=True)
+    else:
+        rows.sort(key=lambda r: abs(r["spearman"] or 0.0), reverse=True)
+    return rows
+
+
+def insertion_error_summary(values: dict[str, np.ndarray], targets: dict[str, float]) -> dict:
+    """Mean and standard deviation (ddof=1) of ``value - target`` per orbital element.
+
+    Only names present in both ``values`` and ``targets`` are reported, over their finite
+    values: ``{name: {"mean_error", "std_error", "count"}}``; ``None`` where undefined.
+    """
+    summary: dict[str, dict] = {}
+    for name, raw in values.items():
+        if name not in targets:
+            continue
+        err = _as_float_array(raw) - float(targets[name])
+        err = err[np.isfinite(err)]
+        count = int(err.size)
+        summary[name] = {
+            "mean_error": float(np.mean(err)) if count else None,
+            "std_error": float(np.std(err, ddof=1)) if count >= 2 else None,
+            "count": count,
+        }
+    return summary

@@ -1,0 +1,291 @@
+"""PNG plots of Monte Carlo dispersion results (matplotlib, no display needed).
+
+Every function writes one PNG at ``path`` (dpi 110, 8 x 4.5 in) through
+:func:`launchtool.outputs.atomic.atomic_path`, so an interrupted write never leaves a
+half-written figure under the final name.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display on batch machines
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+from launchtool.outputs.atomic import atomic_path  # noqa: E402
+
+DPI = 110
+FIGSIZE_IN = (8.0, 4.5)
+
+
+def _given(value: float | None) -> bool:
+    """True when an optional reference value is present and finite."""
+    return value is not None and math.isfinite(value)
+
+
+def _save(figure, path: Path) -> None:
+    """Lay the figure out, write it atomically as PNG and close it (also on failure)."""
+    try:
+        figure.tight_layout()
+        with atomic_path(Path(path)) as tmp:
+            figure.savefig(tmp, format="png", dpi=DPI)
+    finally:
+        plt.close(figure)
+
+
+def _empty(axes, message: str) -> None:
+    """Mark an axes that has nothing to show."""
+    axes.text(0.5, 0.5, message, transform=axes.transAxes, ha="center", va="center",
+              color="0.4", bbox={"facecolor": "white", "edgecolor": "none"}, zorder=5)
+
+
+def _legend_if_any(axes, **kwargs) -> None:
+    """Draw a legend only when some artist carries a label."""
+    handles, _ = axes.get_legend_handles_labels()
+    if handles:
+        axes.legend(**kwargs)
+
+
+def plot_margin_distribution(margins_kg: np.ndarray, path: Path,
+                             nominal_margin_kg: float | None = None,
+                             margin_bound_kg: float | None = None,
+                             fpr_kg: float | None = None,
+                             gaussian_bound_kg: float | None = None) -> None:
+    """Histogram and empirical CDF of the dispersed payload margins.
+
+    Non-finite margins (failed samples) are left out; their count is given in the title.
+    Vertical lines mark the nominal margin, the order-statistic margin bound and the
+    Gaussian mean - 3 sigma bound, each only when given and finite. If ``fpr_kg`` is given
+    the bound is labelled as ``nominal - FPR``; if the bound itself is missing but the
+    nominal margin and the FPR are given, the bound is drawn at ``nominal - FPR``.
+    """
+    margins = np.asarray(margins_kg, dtype=float).ravel()
+    finite = margins[np.isfinite(margins)]
+    n_failed = margins.size - finite.size
+
+    if not _given(margin_bound_kg) and _given(fpr_kg) and _given(nominal_margin_kg):
+        margin_bound_kg = nominal_margin_kg - fpr_kg
+
+    references = []  # (value, label, colour, line style)
+    if _given(nominal_margin_kg):
+        references.append((nominal_margin_kg, f"nominal = {nominal_margin_kg:.1f} kg",
+                           "black", "-"))
+    if _given(margin_bound_kg):
+        if _given(fpr_kg):
+            label = f"FPR bound: nominal - FPR = {margin_bound_kg:.1f} kg"
+        else:
+            label = f"order-statistic bound = {margin_bound_kg:.1f} kg"
+        references.append((margin_bound_kg, label, "tab:red", "--"))
+    if _given(gaussian_bound_kg):
+        references.append((gaussian_bound_kg,
+                           f"Gaussian mean - 3 sigma = {gaussian_bound_kg:.1f} kg",
+                           "tab:purple", ":"))
+
+    figure, (hist_axes, cdf_axes) = plt.subplots(1, 2, figsize=FIGSIZE_IN)
+    if finite.size:
+        bins = int(np.clip(np.sqrt(finite.size), 1, 50))
+        hist_axes.hist(finite, bins=bins, color="tab:blue", alpha=0.7, edgecolor="white")
+        ordered = np.sort(finite)
+        probability = np.arange(1, ordered.size + 1) / ordered.size
+        cdf_axes.step(ordered, probability, where="post", color="tab:blue", linewidth=1.2,
+                      marker="." if ordered.size < 30 else None)
+        cdf_axes.set_ylim(0.0, 1.02)
+    else:
+        _empty(hist_axes, "no finite margins")
+        _empty(cdf_axes, "no finite margins")
+
+    for value, label, colour, style in references:
+        hist_axes.axvline(value, color=colour, linestyle=style, linewidth=1.2, label=label)
+        cdf_axes.axvline(value, color=colour, linestyle=style, linewidth=1.2)
+
+    hist_axes.set_xlabel("payload margin (kg)")
+    hist_axes.set_ylabel("samples")
+    hist_axes.set_title("Histogram")
+    cdf_axes.set_xlabel("payload margin (kg)")
+    cdf_axes.set_ylabel("cumulative probability")
+    cdf_axes.set_title("Empirical CDF")
+    for axes in (hist_axes, cdf_axes):
+        axes.grid(True, alpha=0.3)
+    _legend_if_any(hist_axes, fontsize="small")
+
+    title = f"Payload margin, {finite.size} of {margins.size} samples"
+    if n_failed:
+        title += f" ({n_failed} failed samples not shown)"
+    figure.suptitle(title)
+    _save(figure, path)
+
+
+def plot_q_alpha_envelope(time_s: np.ndarray, q_alpha_Pa_rad: np.ndarray, path: Path,
+                          placard_Pa_rad: float | None = None,
+                          nominal: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    """Envelope of the dispersed q-alpha histories on a common time grid.
+
+    ``q_alpha_Pa_rad`` is (N, T) over ``time_s`` (T,), nan where a sample's flight has
+    ended. Draws the min-max envelope, the 5-95 % band and the median over the samples
+    still flying; time points where no sample has a finite value are left blank.
+    ``nominal`` is an optional ``(time_s, q_alpha_Pa_rad)`` pair, ``placard_Pa_rad`` an
+    optional horizontal limit line.
+    """
+    time = np.asarray(time_s, dtype=float).ravel()
+    q = np.asarray(q_alpha_Pa_rad, dtype=float)
+    if q.ndim == 1:
+        q = q[np.newaxis, :]
+    if q.ndim != 2 or q.shape[1] != time.size:
+        raise ValueError(f"q_alpha_Pa_rad has shape {q.shape}; expected (N, {time.size}) "
+                         "to match time_s")
+
+    valid = np.isfinite(q).any(axis=0)
+    envelope = {name: np.full(time.size, np.nan) for name in ("min", "p5", "p50", "p95", "max")}
+    if valid.any():
+        flying = q[:, valid]
+        envelope["min"][valid] = np.nanmin(flying, axis=0)
+        envelope["max"][valid] = np.nanmax(flying, axis=0)
+        p5, p50, p95 = np.nanpercentile(flying, [5.0, 50.0, 95.0], axis=0)
+        envelope["p5"][valid] = p5
+        envelope["p50"][valid] = p50
+        envelope["p95"][valid] = p95
+
+    figure, axes = plt.subplots(figsize=FIGSIZE_IN)
+    if valid.any():
+        def filled(values: np.ndarray) -> np.ndarray:
+            return np.where(valid, values, 0.0)
+
+        axes.fill_between(time, filled(envelope["min"]), filled(envelope["max"]), where=valid,
+                          color="tab:blue", alpha=0.15, linewidth=0, label="min-max envelope")
+        axes.fill_between(time, filled(envelope["p5"]), filled(envelope["p95"]), where=valid,
+                          color="tab:blue", alpha=0.35, linewidth=0, label="5-95 % band")
+        axes.plot(time, envelope["p50"], color="tab:blue", linewidth=1.4, label="median")
+    else:
+        _empty(axes, "no finite q-alpha")
+    if nominal is not None:
+        nominal_time = np.asarray(nominal[0], dtype=float)
+        nominal_q = np.asarray(nominal[1], dtype=float)
+        axes.plot(nominal_time, nominal_q, color="black", linewidth=1.2, linestyle="--",
+                  label="nominal")
+    if _given(placard_Pa_rad):
+        axes.axhline(placard_Pa_rad, color="tab:red", linewidth=1.2,
+                     label=f"placard = {placard_Pa_rad:.0f} Pa rad")
+
+    axes.set_xlabel("time (s)")
+    axes.set_ylabel("q-alpha (Pa rad)")
+    axes.set_title(f"q-alpha dispersion, {q.shape[0]} samples")
+    axes.grid(True, alpha=0.3)
+    _legend_if_any(axes, fontsize="small")
+    _save(figure, path)
+
+
+def plot_insertion_scatter(altitude_error_m: np.ndarray, flight_path_angle_error_deg: np.ndarray,
+                           path: Path, tolerance_altitude_m: float | None = None,
+                           tolerance_flight_path_angle_deg: float | None = None,
+                           status: np.ndarray | None = None) -> None:
+    """Scatter of the insertion altitude error (km) against the flight-path-angle error (deg).
+
+    A dashed box marks +-tolerance when both tolerances are given (a pair of dashed lines
+    when only one is). With ``status`` (one string per sample) the points are coloured by
+    status with a legend giving each status's count. Samples with a non-finite error are
+    left out and counted in the title.
+    """
+    altitude_km = np.asarray(altitude_error_m, dtype=float).ravel() / 1e3
+    fpa_deg = np.asarray(flight_path_angle_error_deg, dtype=float).ravel()
+    if altitude_km.size != fpa_deg.size:
+        raise ValueError(f"{altitude_km.size} altitude errors but {fpa_deg.size} "
+                         "flight-path-angle errors")
+    labels = None
+    if status is not None:
+        labels = np.asarray(status).astype(str).ravel()
+        if labels.size != altitude_km.size:
+            raise ValueError(f"{labels.size} status values for {altitude_km.size} samples")
+    shown = np.isfinite(altitude_km) & np.isfinite(fpa_deg)
+    n_hidden = int(shown.size - shown.sum())
+
+    figure, axes = plt.subplots(figsize=FIGSIZE_IN)
+    if not shown.any():
+        _empty(axes, "no finite insertion errors")
+    elif labels is None:
+        axes.scatter(altitude_km[shown], fpa_deg[shown], s=12, color="tab:blue", alpha=0.7,
+                     linewidths=0)
+    else:
+        for index, name in enumerate(np.unique(labels[shown])):
+            members = shown & (labels == name)
+            axes.scatter(altitude_km[members], fpa_deg[members], s=12, alpha=0.7,
+                         linewidths=0, color=f"C{index % 10}",
+                         label=f"{name} ({int(members.sum())})")
+
+    box_style = {"color": "black", "linestyle": "--", "linewidth": 1.0}
+    has_altitude = _given(tolerance_altitude_m)
+    has_fpa = _given(tolerance_flight_path_angle_deg)
+    if has_altitude and has_fpa:
+        half_km = abs(tolerance_altitude_m) / 1e3
+        half_deg = abs(tolerance_flight_path_angle_deg)
+        axes.add_patch(Rectangle((-half_km, -half_deg), 2 * half_km, 2 * half_deg, fill=False,
+                                 label="tolerance", **box_style))
+    elif has_altitude:
+        half_km = abs(tolerance_altitude_m) / 1e3
+        axes.axvline(-half_km, label="altitude tolerance", **box_style)
+        axes.axvline(half_km, **box_style)
+    elif has_fpa:
+        half_deg = abs(tolerance_flight_path_angle_deg)
+        axes.axhline(-half_deg, label="flight-path-angle tolerance", **box_style)
+        axes.axhline(half_deg, **box_style)
+    axes.axhline(0.0, color="0.5", linewidth=0.6)
+    axes.axvline(0.0, color="0.5", linewidth=0.6)
+
+    axes.set_xlabel("insertion altitude error (km)")
+    axes.set_ylabel("flight-path-angle error (deg)")
+    title = f"Insertion dispersion, {int(shown.sum())} samples"
+    if n_hidden:
+        title += f" ({n_hidden} without a finite insertion not shown)"
+    axes.set_title(title)
+    axes.grid(True, alpha=0.3)
+    _legend_if_any(axes, fontsize="small")
+    _save(figure, path)
+
+
+def plot_sensitivity(rows: list[dict], path: Path, top: int = 15) -> None:
+    """Horizontal bars of the leading dispersion sensitivities, first row at the top.
+
+    Each row is ``{"name": str, "spearman": float, "variance_share": float | None}``, in
+    the order to show (at most ``top`` rows). The bars give the variance share in percent
+    when every shown row has one, otherwise |Spearman| for all rows (one unit per chart);
+    each bar is annotated with the signed Spearman rank correlation and coloured by its sign.
+    """
+    if top < 1:
+        raise ValueError(f"top must be at least 1, got {top}")
+    shown = rows[:top]
+    spearman = np.array([math.nan if row.get("spearman") is None else float(row["spearman"])
+                         for row in shown], dtype=float)
+    shares = [row.get("variance_share") for row in shown]
+    use_share = bool(shown) and all(share is not None and math.isfinite(share)
+                                    for share in shares)
+    if use_share:
+        values = np.array([100.0 * float(share) for share in shares])
+        xlabel = "share of margin variance (%)"
+    else:
+        values = np.abs(spearman)
+        xlabel = "|Spearman rank correlation|"
+    values = np.where(np.isfinite(values), values, 0.0)
+
+    figure, axes = plt.subplots(figsize=FIGSIZE_IN)
+    if shown:
+        positions = np.arange(len(shown))
+        colours = ["tab:red" if s < 0 else "tab:blue" for s in spearman]
+        axes.barh(positions, values, color=colours, alpha=0.8)
+        axes.set_yticks(positions, [str(row.get("name", "?")) for row in shown],
+                        fontsize="small")
+        axes.invert_yaxis()
+        extent = float(values.max()) if values.max() > 0 else 1.0
+        for y, value, rho in zip(positions, values, spearman, strict=True):
+            text = f"ρ = {rho:+.2f}" if math.isfinite(rho) else "ρ = n/a"
+            axes.text(value + 0.01 * extent, y, text, va="center", fontsize="x-small")
+        axes.set_xlim(0.0, 1.2 * extent)
+    else:
+        _empty(axes, "no sensitivity rows")
+    axes.set_xlabel(xlabel)
+    axes.set_title("Margin sensitivity (blue: positive, red: negative correlation)")
+    axes.grid(True, axis="x", alpha=0.3)
+    _save(figure, path)
