@@ -281,7 +281,7 @@ def dispersions(
                    f"{row['propellant_margin_kg']:.3f} kg")
         for key, value in row.items():
             if key not in ("status", "index"):
-                typer.echo(f"  {key} = {value!r}")
+                typer.echo(f"  {key} = {float(value)!r}")  # repr: every bit
         typer.echo(f"  history: {path}")
         return
     document = write_report(run, out_dir)
@@ -331,7 +331,8 @@ def validate(mission: MissionArg) -> None:
 def schema(
     out: Annotated[Path, typer.Option(help="Folder for the JSON Schema files")] = Path("schema"),
 ) -> None:
-    """Write the JSON Schema of mission, vehicle, wind and steering files."""
+    """Write the JSON Schema of mission, vehicle, wind, steering and dispersion files."""
+    from launchtool.config.dispersions import DispersionSet
     from launchtool.config.files import SteeringFile
     from launchtool.config.mission import Mission
     from launchtool.config.vehicle import Vehicle
@@ -343,6 +344,7 @@ def schema(
         ("vehicle", Vehicle),
         ("wind", WindFile),
         ("steering", SteeringFile),
+        ("dispersions", DispersionSet),
     ):
         path = out / f"{name}.schema.json"
         write_text_atomic(path, json.dumps(model.model_json_schema(), indent=2) + "\n")

@@ -91,11 +91,6 @@ def run_dispersions(mission_path: Path, out_dir: Path, *, dispersions_path: Path
     dispersion, source = load_dispersion_set(loaded.mission.dispersions, mission_path,
                                              dispersions_path)
     files = _input_files(mission_path, steering_path, dispersions_path)
-    if dispersion.plan_wind is not None:
-        plan_wind = resolve(source, dispersion.plan_wind)
-        files.append(plan_wind)
-        mission_path = _planning_mission(mission_path, plan_wind, out_dir / "plan", source,
-                                         dispersions_path is None)
     samples = samples or dispersion.samples or DEFAULT_SAMPLES
     seed = dispersion.seed if seed is None else seed
     seed = 0 if seed is None else seed
@@ -103,6 +98,14 @@ def run_dispersions(mission_path: Path, out_dir: Path, *, dispersions_path: Path
     # Validate every input against the compiled mission before anything runs or is written.
     probe = SampleFlyer(JobSpec(mission_path, steering_path, dispersions_path, model, mode,
                                 sampling, seed, samples, 0.0))
+    if dispersion.plan_wind is not None:
+        plan_wind = resolve(source, dispersion.plan_wind)
+        files.append(plan_wind)
+        mission_path = _planning_mission(mission_path, plan_wind, out_dir / "plan", source,
+                                         dispersions_path is None)
+        probe = SampleFlyer(probe.spec.__class__(mission_path, steering_path,
+                                                 dispersions_path, model, mode, sampling,
+                                                 seed, samples, 0.0))
     settings = {"samples": samples, "seed": seed, "model": model, "mode": mode,
                 "sampling": sampling, "steering_given": steering_path is not None}
     digest = input_hash(files, settings)

@@ -1,0 +1,269 @@
+"""`launchtool dispersions`: draws, per-sample seeds, resumption, failures, bad files, and the
+sample mission end to end."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from scipy.stats import truncnorm
+
+from launchtool.config.dispersions import DispersionSet
+from launchtool.dispersions.flight import SAMPLE_STATUS, JobSpec, SampleFlyer
+from launchtool.dispersions.sampling import (
+    choice,
+    correlate,
+    perturbation,
+    unit_draws,
+)
+from launchtool.dispersions.statistics import minimum_samples
+from tests.conftest import MISSIONS, REPO, run_cli
+
+HEAVY = MISSIONS / "heavy_185km.yaml"
+N_DRAWS = 100_000
+
+
+def _set(entries: list[dict], **extra) -> DispersionSet:
+    return DispersionSet.model_validate({"entries": entries, **extra})
+
+
+# -- draws ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("sampling", ["random", "lhs", "sobol"])
+def test_distributions_have_their_moments(sampling: str) -> None:
+    dispersion = _set([
+        {"target": "payload_mass_kg", "name": "n", "perturbation": "additive",
+         "three_sigma": 30.0, "mean": 5.0},
+        {"target": "payload_mass_kg", "name": "t", "perturbation": "additive",
+         "distribution": "truncated_normal", "sigma": 2.0, "lower": -1.0, "upper": 4.0},
+        {"target": "payload_mass_kg", "name": "u", "perturbation": "additive",
+         "distribution": "uniform", "lower": -3.0, "upper": 1.0},
+    ])
+    units = unit_draws(3, sampling, 11, np.arange(N_DRAWS), N_DRAWS)
+    n, t, u = (perturbation(e, units[:, j]) for j, e in enumerate(dispersion.entries))
+    se = 4.0 / np.sqrt(N_DRAWS)  # four standard errors of a mean, in sigmas
+    assert abs(n.mean() - 5.0) < se * 10.0 and abs(n.std() - 10.0) < 0.1
+    exact = truncnorm((-1.0) / 2.0, 4.0 / 2.0, loc=0.0, scale=2.0)
+    assert abs(t.mean() - exact.mean()) < se * exact.std() and t.min() >= -1.0 and t.max() <= 4.0
+    assert abs(t.std() - exact.std()) < 0.01 * exact.std()
+    assert abs(u.mean() + 1.0) < se * 4.0 / np.sqrt(12) and abs(u.var() - 16.0 / 12) < 0.02
+
+
+def test_correlation_matrix_is_reproduced() -> None:
+    matrix = [[1.0, 0.8, -0.3], [0.8, 1.0, 0.1], [-0.3, 0.1, 1.0]]
+    names = ["a", "b", "c"]
+    dispersion = _set([{"target": "payload_mass_kg", "name": k, "perturbation": "additive",
+                        "sigma": 1.0} for k in names],
+                      correlations=[{"entries": names, "matrix": matrix}])
+    units = correlate(unit_draws(3, "random", 3, np.arange(N_DRAWS), N_DRAWS), names, dispersion)
+    values = np.array([perturbation(e, units[:, j]) for j, e in enumerate(dispersion.entries)])
+    assert np.allclose(np.corrcoef(values), matrix, atol=0.01)
+    assert np.allclose(values.std(axis=1), 1.0, atol=0.01)
+
+
+def test_weighted_choice_frequencies() -> None:
+    weights = np.array([1.0, 0.0, 3.0])
+    picks = choice(weights, unit_draws(1, "random", 5, np.arange(N_DRAWS), N_DRAWS)[:, 0])
+    frequencies = np.bincount(picks, minlength=3) / N_DRAWS
+    assert frequencies[1] == 0.0 and abs(frequencies[2] - 0.75) < 0.005
+
+
+def test_random_draws_depend_on_the_sample_alone() -> None:
+    """Sample i's draw is the same whoever draws it, alone or in any set."""
+    full = unit_draws(4, "random", 7, np.arange(100), 100)
+    alone = unit_draws(4, "random", 7, [42], 5)
+    assert np.array_equal(full[42], alone[0])
+
+
+# -- the sample mission -----------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def sample_run(tmp_path_factory: pytest.TempPathFactory):
+    """The done-when run: 200 retarget samples, seed 7, plan optimised first."""
+    out = tmp_path_factory.mktemp("dispersions")
+    result = run_cli("dispersions", str(HEAVY), "--samples", "200", "--seed", "7", "--out",
+                     str(out))
+    return result, out
+
+
+def test_sample_mission_end_to_end(sample_run) -> None:
+    result, out = sample_run
+    assert result.returncode == 0, result.stderr
+    for name in ("dispersions.h5", "report.json", "report.md", "margin_distribution.png",
+                 "q_alpha_envelope.png", "sensitivity.png", "plan/optimized_steering.yaml"):
+        assert (out / name).is_file(), name
+    assert not (out / ".chunks").exists()
+    report = json.loads((out / "report.json").read_text())
+    assert report["mode"] == "retarget" and report["seed"] == 7
+    samples = report["samples"]
+    assert samples["requested"] == samples["completed"] == 200
+    assert sum(samples["by_status"].values()) == 200
+    assert samples["by_status"].get("inserted", 0) > 100
+    margin = report["propellant_margin_kg"]
+    assert margin["std"] > 10.0
+    assert margin["min"] <= margin["percentiles"]["50"] <= margin["max"]
+    fpr = report["flight_performance_reserve_kg"]
+    # 200 samples cannot establish the 0.99865 / 90 % bound: the report says how many can.
+    assert fpr["established"] is False and fpr["fpr_kg"] is None
+    assert fpr["minimum_samples"] == minimum_samples(0.99865, 0.90)
+    assert fpr["gaussian_fpr_kg"] == pytest.approx(3.0 * margin["std"], rel=1e-9)
+    success = report["success_probability"]
+    assert 0.0 < success["lower_bound"] < success["estimate"] <= 1.0
+    assert set(report["placards"]) == {"max_dynamic_pressure_Pa", "max_q_alpha_Pa_rad",
+                                       "fairing_heating_W_m2"}
+    names = [row["name"] for row in report["sensitivity"]]
+    assert "wind_profile" in names and "core2_isp" in names
+    shares = [row["variance_share"] for row in report["sensitivity"]]
+    assert shares == sorted(shares, reverse=True)
+    with h5py.File(out / "dispersions.h5") as h5:
+        assert h5.attrs["seed"] == 7 and h5.attrs["input_hash"] == report["input_hash"]
+        group = h5["samples"]
+        for name, dataset in group.items():
+            assert "units" in dataset.attrs, name
+            assert dataset.shape[0] == 200
+        assert np.array_equal(group["index"][:], np.arange(200))
+        assert group["srm_thrust"].attrs["units"] == "1"
+        assert "status" in h5["nominal"].attrs and h5["nominal"].attrs["status"] == "inserted"
+        inserted = group["status"][:] == SAMPLE_STATUS.index("inserted")
+        assert np.all(np.isfinite(group["propellant_margin_kg"][inserted]))
+    assert "propellant margin" in result.stdout and "samples/s" in result.stdout
+
+
+def _steering(sample_run) -> Path:
+    return sample_run[1] / "plan" / "optimized_steering.yaml"
+
+
+def _rows(path: Path) -> dict[str, np.ndarray]:
+    with h5py.File(path) as h5:
+        return {name: dataset[:] for name, dataset in h5["samples"].items()}
+
+
+def test_serial_and_two_workers_give_identical_rows(sample_run, tmp_path: Path) -> None:
+    tables = []
+    for workers in ("1", "2"):
+        out = tmp_path / workers
+        result = run_cli("dispersions", str(HEAVY), "--samples", "30", "--seed", "3",
+                         "--mode", "retarget", "--steering", str(_steering(sample_run)),
+                         "--workers", workers, "--out", str(out))
+        assert result.returncode == 0, result.stderr
+        tables.append(_rows(out / "dispersions.h5"))
+    serial, parallel = tables
+    assert serial.keys() == parallel.keys()
+    for name in serial:
+        assert np.array_equal(serial[name], parallel[name], equal_nan=True), name
+    # --only re-flies one sample alone to the same bits, and writes its history.
+    out = tmp_path / "1"
+    result = run_cli("dispersions", str(HEAVY), "--samples", "30", "--seed", "3",
+                     "--steering", str(_steering(sample_run)), "--only", "17", "--out",
+                     str(out))
+    assert result.returncode == 0, result.stderr
+    assert (out / "sample_17.h5").is_file()
+    line = [s for s in result.stdout.splitlines() if s.strip().startswith("max_q_alpha")][0]
+    assert float(line.split("=")[1]) == serial["max_q_alpha_Pa_rad"][17]
+    margin_line = [s for s in result.stdout.splitlines()
+                   if s.strip().startswith("propellant_margin_kg")][0]
+    assert np.array_equal(float(margin_line.split("=")[1]), serial["propellant_margin_kg"][17],
+                          equal_nan=True)
+
+
+def test_resume_after_kill_gives_the_uninterrupted_rows(sample_run, tmp_path: Path) -> None:
+    arguments = [str(HEAVY), "--samples", "600", "--seed", "5", "--mode", "open_loop",
+                 "--steering", str(_steering(sample_run)), "--workers", "1"]
+    reference = tmp_path / "reference"
+    result = run_cli("dispersions", *arguments, "--out", str(reference))
+    assert result.returncode == 0, result.stderr
+    out = tmp_path / "killed"
+    process = subprocess.Popen([sys.executable, "-m", "launchtool.cli", "dispersions",
+                                *arguments, "--out", str(out)], cwd=REPO,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and len(list((out / ".chunks").glob("chunk_*.npz"))) < 3:
+        time.sleep(0.02)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    committed = len(list((out / ".chunks").glob("chunk_*.npz")))
+    assert 3 <= committed < 12, "the kill came too late to interrupt the run"
+    assert not (out / "dispersions.h5").exists()  # nothing under a final name
+    # A changed input is refused.
+    changed = run_cli("dispersions", *arguments[:-2], "--workers", "1", "--seed", "6",
+                      "--out", str(out), "--resume")
+    assert changed.returncode == 2 and "input hash" in changed.stderr
+    resumed = run_cli("dispersions", *arguments, "--out", str(out), "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    expected, got = _rows(reference / "dispersions.h5"), _rows(out / "dispersions.h5")
+    for name in expected:
+        assert np.array_equal(expected[name], got[name], equal_nan=True), name
+
+
+def test_wind_choice_reaches_the_flight(sample_run) -> None:
+    """Two samples differing only in the wind profile differ in max q-alpha."""
+    spec = JobSpec(HEAVY, _steering(sample_run), None, "3dof", "open_loop", "random", 0, 10,
+                   100.0)
+    flyer = SampleFlyer(spec)
+    values = np.array([i.nominal if i.entry is not None else 0.0 for i in flyer.inputs])
+    wind = flyer.columns.index("wind_profile")
+    rows = []
+    for profile in (0.0, 5.0):
+        values[wind] = profile
+        rows.append(flyer.fly_sample(values)[0])
+    assert abs(rows[0]["max_q_alpha_Pa_rad"] - rows[1]["max_q_alpha_Pa_rad"]) > 10.0
+
+
+def test_failed_samples_are_rows(sample_run, tmp_path: Path) -> None:
+    """Payloads up to 60 t more than the vehicle lifts: failures are flagged rows."""
+    dispersions = tmp_path / "heavy_payload.yaml"
+    dispersions.write_text(yaml.safe_dump({"dispersions": {"entries": [
+        {"target": "payload_mass_kg", "perturbation": "additive", "distribution": "uniform",
+         "lower": 0.0, "upper": 60000.0}]}}))
+    result = run_cli("dispersions", str(HEAVY), "--dispersions", str(dispersions),
+                     "--samples", "20", "--mode", "open_loop", "--steering",
+                     str(_steering(sample_run)), "--workers", "1", "--out", str(tmp_path / "o"))
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert report["samples"]["completed"] == 20
+    failed = sum(v for k, v in report["samples"]["by_status"].items() if k != "inserted")
+    assert failed >= 5
+    rows = _rows(tmp_path / "o" / "dispersions.h5")
+    assert len(rows["status"]) == 20
+
+
+@pytest.mark.parametrize(("block", "where", "words"), [
+    ({"entries": [{"target": "elements.srm.thrust", "perturbation": "multiplicative",
+                   "sigma": 0.01}]}, "entries[0].target", "element fields"),
+    ({"entries": [{"target": "payload_mass_kg", "perturbation": "additive", "sigma": 1.0,
+                   "three_sigma": 3.0}]}, "entries[0]", "exactly one of sigma"),
+    ({"entries": [{"target": "payload_mass_kg", "name": "a", "perturbation": "additive",
+                   "sigma": 1.0},
+                  {"target": "elements.core1.dry_mass_kg", "name": "b",
+                   "perturbation": "additive", "sigma": 1.0}],
+      "correlations": [{"entries": ["a", "b"], "matrix": [[1.0, 1.2], [1.2, 1.0]]}]},
+     "correlations[0]", "[-1, 1]"),
+    ({"wind": {"choose_from": "no_such_folder/"}}, "wind.choose_from", "not found"),
+    ({"entries": [{"target": "payload_mass_kg", "perturbation": "percent", "sigma": 1.0}]},
+     "perturbation", "multiplicative"),
+])
+def test_bad_dispersion_files_are_one_line_errors(tmp_path: Path, block: dict, where: str,
+                                                  words: str) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump({"dispersions": block}))
+    out = tmp_path / "out"
+    result = run_cli("dispersions", str(HEAVY), "--dispersions", str(path), "--samples", "5",
+                     "--out", str(out))
+    assert result.returncode == 2, result.stderr
+    line = result.stderr.strip()
+    assert "\n" not in line and "Traceback" not in line
+    assert str(path) in line and where in line and words in line, line
+    assert not out.exists()
+
+
+def test_guided_mode_is_not_available_yet(tmp_path: Path) -> None:
+    result = run_cli("dispersions", str(HEAVY), "--mode", "guided", "--out", str(tmp_path / "o"))
+    assert result.returncode == 2 and "not available yet" in result.stderr
+    assert not (tmp_path / "o").exists()
