@@ -221,7 +221,8 @@ def test_failed_samples_are_rows(sample_run, tmp_path: Path) -> None:
     dispersions = tmp_path / "heavy_payload.yaml"
     dispersions.write_text(yaml.safe_dump({"dispersions": {"entries": [
         {"target": "payload_mass_kg", "perturbation": "additive", "distribution": "uniform",
-         "lower": 0.0, "upper": 60000.0}]}}))
+         "lower": 0.0, "upper": 60000.0}],
+        "plan_wind": str(REPO / "winds" / "cape_winter_mean.csv")}}))
     result = run_cli("dispersions", str(HEAVY), "--dispersions", str(dispersions),
                      "--samples", "20", "--mode", "open_loop", "--steering",
                      str(_steering(sample_run)), "--workers", "1", "--out", str(tmp_path / "o"))
