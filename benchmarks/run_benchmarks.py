@@ -31,6 +31,9 @@ TARGETS = {
     "cold_simulate_s": "<= 0.6",
     "first_run_compile_s": "<= 60",
     "compare_wall_s": "(no target)",
+    "dispersions_open_loop_samples_per_s": ">= 300 (2 workers)",
+    "dispersions_retarget_samples_per_s": ">= 5 (2 workers)",
+    "dispersions_retarget_2000_wall_s": "<= 420 (7 min)",
 }
 
 
@@ -139,6 +142,32 @@ def bench_compare(figures: dict[str, float]) -> None:
         figures["compare_wall_s"] = time.perf_counter() - start
 
 
+def _dispersions(plan_dir: Path, *args: str) -> dict:
+    out = plan_dir / "run"
+    subprocess.run(cli("dispersions", str(HEAVY), "--workers", "2", "--out", str(out),
+                       "--steering", str(plan_dir / "plan" / "optimized_steering.yaml"), *args),
+                   check=True, capture_output=True)
+    return json.loads((out / "report.json").read_text())
+
+
+def bench_dispersions(figures: dict[str, float], full: bool) -> None:
+    """`launchtool dispersions` on the sample mission, 2 workers, the plan made once first
+    (samples/s: flown samples over the time from fan-out to the last chunk, worker start-up
+    included)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        plan_dir = Path(tmp)
+        subprocess.run(cli("dispersions", str(HEAVY), "--samples", "4", "--workers", "1",
+                           "--out", str(plan_dir)), check=True, capture_output=True)
+        report = _dispersions(plan_dir, "--samples", "2000", "--mode", "open_loop")
+        figures["dispersions_open_loop_samples_per_s"] = report["samples_per_s"]
+        samples = "2000" if full else "200"
+        start = time.perf_counter()
+        report = _dispersions(plan_dir, "--samples", samples, "--mode", "retarget")
+        if full:
+            figures["dispersions_retarget_2000_wall_s"] = time.perf_counter() - start
+        figures["dispersions_retarget_samples_per_s"] = report["samples_per_s"]
+
+
 def main() -> None:
     """Run the benchmarks, print the figures and optionally write them as JSON."""
     parser = argparse.ArgumentParser(description=__doc__)
@@ -151,6 +180,7 @@ def main() -> None:
         steps += [bench_first_run, bench_compare]
     for step in steps:
         step(figures)
+    bench_dispersions(figures, full=not args.quick)
     ratio = figures["trajectory_enhanced_ms"] / figures["trajectory_3dof_ms"]
     figures["enhanced_to_3dof_ratio"] = ratio
     for key, value in figures.items():

@@ -17,6 +17,12 @@ def ellipsoid(earth: EarthModel) -> tuple[float, float]:
     return earth.equatorial_radius_m, earth.flattening
 
 
+def _cross(a, b) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~30 us of array handling)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def orbit_conditions(r: np.ndarray, v: np.ndarray, time_s: float, earth: EarthModel
                      ) -> dict[str, float]:
     """Geodetic altitude, inertial speed and flight-path angle, and the osculating two-body
@@ -30,13 +36,13 @@ def orbit_conditions(r: np.ndarray, v: np.ndarray, time_s: float, earth: EarthMo
     altitude = float(geodetic_from_ecef(ecef[0], ecef[1], ecef[2], a_ref, f)[2])
     r_norm = float(np.linalg.norm(r))
     v_norm = float(np.linalg.norm(v))
-    h_vec = np.cross(r, v)
+    h_vec = _cross(r, v)
     h_norm = float(np.linalg.norm(h_vec))
     energy = 0.5 * v_norm**2 - mu / r_norm
     sma = -mu / (2 * energy) if energy < 0 else math.inf
-    ecc_vec = np.cross(v, h_vec) / mu - r / r_norm
+    ecc_vec = _cross(v, h_vec) / mu - r / r_norm
     ecc = float(np.linalg.norm(ecc_vec))
-    node = np.cross([0.0, 0.0, 1.0], h_vec)
+    node = _cross([0.0, 0.0, 1.0], h_vec)
     node_norm = float(np.linalg.norm(node))
     raan = math.degrees(math.atan2(node[1], node[0])) if node_norm > 0 else 0.0
     argp = 0.0
