@@ -361,3 +361,14 @@ def test_insertion_error_summary() -> None:
     assert _plain(s)
     single = insertion_error_summary({"x": np.array([2.0])}, {"x": 1.0})
     assert single == {"x": {"mean_error": 1.0, "std_error": None, "count": 1}}
+
+
+def test_correlation_ratio_of_a_choice() -> None:
+    """Two categories with means -1 and +1 and unit noise: eta^2 = 1 / (1 + 1) = 0.5."""
+    from launchtool.dispersions.statistics import correlation_ratio
+
+    rng = np.random.default_rng(4)
+    groups = rng.integers(0, 2, 200_000)
+    output = np.where(groups == 1, 1.0, -1.0) + rng.normal(size=groups.size)
+    assert abs(correlation_ratio(groups, output) - 0.5) < 0.01
+    assert abs(correlation_ratio(rng.integers(0, 5, groups.size), output)) < 0.001

@@ -13,6 +13,7 @@ from launchtool.dispersions.flight import OUTPUT_UNITS, SAMPLE_STATUS
 from launchtool.dispersions.run import DispersionRun
 from launchtool.dispersions.statistics import (
     clopper_pearson_lower,
+    correlation_ratio,
     exceedance,
     flight_performance_reserve,
     insertion_error_summary,
@@ -66,7 +67,15 @@ def report_document(run: DispersionRun) -> dict[str, Any]:
     placard_block = {name: {"limit": limit, **exceedance(table[name], limit,
                                                          dispersion.confidence)}
                      for name, limit in limits.items() if limit is not None}
-    inputs = {c: table[c] for c in flyer.columns}
+    inputs = {i.column: table[i.column] for i in flyer.inputs if i.entry is not None}
+    drivers = sensitivity(inputs, table["propellant_margin_kg"])
+    for item in flyer.inputs:
+        if item.entry is None:  # a choice: its index has no order, so eta^2, no regression
+            drivers.append({"name": item.column, "spearman": None, "pearson": None,
+                            "standardised_coefficient": None, "r_squared": None,
+                            "variance_share": correlation_ratio(
+                                table[item.column], table["propellant_margin_kg"])})
+    drivers.sort(key=lambda row: -(row["variance_share"] or 0.0))
     document: dict[str, Any] = {
         "mission": mission.name,
         "model": spec.model,
@@ -93,10 +102,12 @@ def report_document(run: DispersionRun) -> dict[str, Any]:
         "propellant_margin_kg": margin_summary(table["propellant_margin_kg"]),
         "flight_performance_reserve_kg": fpr,
         "placards": placard_block,
-        "sensitivity_method": "standardised regression coefficients of the margin on all "
-                              "inputs (variance share = SRC^2 / sum SRC^2 x R^2), with "
-                              "Spearman rank correlation",
-        "sensitivity": sensitivity(inputs, table["propellant_margin_kg"]),
+        "sensitivity_method": "standardised regression coefficients of the margin on the "
+                              "continuous inputs (variance share = SRC^2 / sum SRC^2 x R^2), "
+                              "with Spearman rank correlation; a discrete choice (the wind "
+                              "profile) by its correlation ratio eta^2 (variance between "
+                              "profiles over total)",
+        "sensitivity": drivers,
         "wall_s": run.wall_s,
         "trajectories_per_s": run.flown_samples / run.flown_s if run.flown_s > 0 else None,
         "samples_per_s": run.flown_samples / run.flown_s if run.flown_s > 0 else None,

@@ -323,3 +323,21 @@ def insertion_error_summary(values: dict[str, np.ndarray], targets: dict[str, fl
             "count": count,
         }
     return summary
+
+
+def correlation_ratio(categories: np.ndarray, output: np.ndarray) -> float | None:
+    """Share of the output's variance between the categories of a discrete input (eta^2 =
+    SS_between / SS_total over the finite outputs): the sensitivity of a choice, such as a
+    wind profile, whose index has no order to regress on. None when undefined."""
+    categories = np.asarray(categories)
+    output = _as_float_array(output)
+    keep = np.isfinite(output)
+    categories, output = categories[keep], output[keep]
+    if output.size < 2:
+        return None
+    total = float(np.sum((output - output.mean()) ** 2))
+    if total == 0.0:
+        return None
+    between = sum(float(np.sum(output[categories == c])) ** 2 / int(np.sum(categories == c))
+                  for c in np.unique(categories)) - float(output.sum()) ** 2 / output.size
+    return between / total
