@@ -268,3 +268,28 @@ def test_guided_mode_is_not_available_yet(tmp_path: Path) -> None:
     result = run_cli("dispersions", str(HEAVY), "--mode", "guided", "--out", str(tmp_path / "o"))
     assert result.returncode == 2 and "not available yet" in result.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_rotational_targets_reach_the_enhanced_model(sample_run, tmp_path: Path) -> None:
+    """A cg offset and the pitch-loop gains change the enhanced 3DOF's flight; the plain
+    3DOF refuses them (it has no pitch loop)."""
+    dispersions = tmp_path / "rotational.yaml"
+    dispersions.write_text(yaml.safe_dump({"dispersions": {
+        "plan_wind": str(REPO / "winds" / "cape_winter_mean.csv"),
+        "entries": [
+            {"target": "mass_properties.cg_offset_m", "perturbation": "additive",
+             "three_sigma": 0.3},
+            {"target": "autopilot.rate_gain_scale", "perturbation": "multiplicative",
+             "three_sigma": 0.1}]}}))
+    planning = sample_run[1] / "plan" / "mission.yaml"
+    spec = JobSpec(planning, _steering(sample_run), dispersions, "enhanced", "open_loop",
+                   "random", 0, 10, 100.0)
+    flyer = SampleFlyer(spec)
+    rows = [flyer.fly_sample(np.array(values))[0]
+            for values in ([0.0, 1.0], [0.5, 1.0], [0.0, 1.3])]
+    assert rows[0]["max_q_alpha_Pa_rad"] != rows[1]["max_q_alpha_Pa_rad"]
+    assert rows[0]["max_q_alpha_Pa_rad"] != rows[2]["max_q_alpha_Pa_rad"]
+    result = run_cli("dispersions", str(HEAVY), "--dispersions", str(dispersions),
+                     "--samples", "3", "--out", str(tmp_path / "o"))
+    assert result.returncode == 2 and "use --model enhanced" in result.stderr
+    assert not (tmp_path / "o").exists()

@@ -30,6 +30,7 @@ from launchtool.outputs.dispersion_plots import (
 from launchtool.outputs.hdf5 import write_group
 from launchtool.outputs.reports import finite_or_none, fmt, markdown_table, write_json
 
+PLACARD_PRECISION = 1e-9  # relative: a placard counts as exceeded beyond this
 PLOTS = ("margin_distribution.png", "q_alpha_envelope.png", "sensitivity.png")
 MODE_TEXT = {
     "open_loop": "every sample flies the nominal steering unchanged; the final stage burns "
@@ -64,7 +65,10 @@ def report_document(run: DispersionRun) -> dict[str, Any]:
     limits = {"max_dynamic_pressure_Pa": placards.max_dynamic_pressure_Pa,
               "max_q_alpha_Pa_rad": placards.max_q_alpha_Pa_rad,
               "fairing_heating_W_m2": placards.max_fairing_heating_W_m2}
-    placard_block = {name: {"limit": limit, **exceedance(table[name], limit,
+    # Above by more than the event locator's precision: a placard met by construction (the
+    # fairing goes at the heating threshold) sits on its limit to ~1e-12.
+    placard_block = {name: {"limit": limit, **exceedance(table[name],
+                                                         limit * (1.0 + PLACARD_PRECISION),
                                                          dispersion.confidence)}
                      for name, limit in limits.items() if limit is not None}
     inputs = {i.column: table[i.column] for i in flyer.inputs if i.entry is not None}

@@ -56,7 +56,7 @@ def plot_margin_distribution(margins_kg: np.ndarray, path: Path,
                              margin_bound_kg: float | None = None,
                              fpr_kg: float | None = None,
                              gaussian_bound_kg: float | None = None) -> None:
-    """Histogram and empirical CDF of the dispersed payload margins.
+    """Histogram and empirical CDF of the dispersed propellant margins.
 
     Non-finite margins (failed samples) are left out; their count is given in the title.
     Vertical lines mark the nominal margin, the order-statistic margin bound and the
@@ -103,17 +103,17 @@ def plot_margin_distribution(margins_kg: np.ndarray, path: Path,
         hist_axes.axvline(value, color=colour, linestyle=style, linewidth=1.2, label=label)
         cdf_axes.axvline(value, color=colour, linestyle=style, linewidth=1.2)
 
-    hist_axes.set_xlabel("payload margin (kg)")
+    hist_axes.set_xlabel("propellant margin (kg)")
     hist_axes.set_ylabel("samples")
     hist_axes.set_title("Histogram")
-    cdf_axes.set_xlabel("payload margin (kg)")
+    cdf_axes.set_xlabel("propellant margin (kg)")
     cdf_axes.set_ylabel("cumulative probability")
     cdf_axes.set_title("Empirical CDF")
     for axes in (hist_axes, cdf_axes):
         axes.grid(True, alpha=0.3)
     _legend_if_any(hist_axes, fontsize="small")
 
-    title = f"Payload margin, {finite.size} of {margins.size} samples"
+    title = f"Propellant margin, {finite.size} of {margins.size} samples"
     if n_failed:
         title += f" ({n_failed} failed samples not shown)"
     figure.suptitle(title)
@@ -165,15 +165,21 @@ def plot_q_alpha_envelope(time_s: np.ndarray, q_alpha_Pa_rad: np.ndarray, path: 
     if nominal is not None:
         nominal_time = np.asarray(nominal[0], dtype=float)
         nominal_q = np.asarray(nominal[1], dtype=float)
-        axes.plot(nominal_time, nominal_q, color="black", linewidth=1.2, linestyle="--",
-                  label="nominal")
-    if _given(placard_Pa_rad):
+        shown = nominal_time <= time_s[-1]  # the envelope's window only
+        axes.plot(nominal_time[shown], nominal_q[shown], color="black", linewidth=1.2,
+                  linestyle="--", label="nominal")
+    peak = float(np.nanmax(q)) if np.any(np.isfinite(q)) else 0.0
+    note = ""
+    if _given(placard_Pa_rad) and placard_Pa_rad <= 3.0 * peak:
         axes.axhline(placard_Pa_rad, color="tab:red", linewidth=1.2,
                      label=f"placard = {placard_Pa_rad:.0f} Pa rad")
+    elif _given(placard_Pa_rad):  # far above the data: say so rather than flatten the plot
+        note = (f"\nplacard {placard_Pa_rad:.0f} Pa rad is off scale "
+                f"({placard_Pa_rad / max(peak, 1e-300):.0f} x the largest value)")
 
     axes.set_xlabel("time (s)")
     axes.set_ylabel("q-alpha (Pa rad)")
-    axes.set_title(f"q-alpha dispersion, {q.shape[0]} samples")
+    axes.set_title(f"q-alpha dispersion, {q.shape[0]} samples{note}")
     axes.grid(True, alpha=0.3)
     _legend_if_any(axes, fontsize="small")
     _save(figure, path)
