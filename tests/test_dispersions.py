@@ -293,3 +293,20 @@ def test_rotational_targets_reach_the_enhanced_model(sample_run, tmp_path: Path)
                      "--samples", "3", "--out", str(tmp_path / "o"))
     assert result.returncode == 2 and "use --model enhanced" in result.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_readme_states_the_current_dispersion_figures(sample_run) -> None:
+    """The README's dispersions example is this fixture's command: its figures match the
+    code's (within 1 kg and 1 sample; the README prints 0.1 kg)."""
+    result, _ = sample_run
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    pattern = (r"propellant margin: nominal ([0-9.]+) kg, mean ([0-9.]+) kg, std ([0-9.]+) kg")
+    import re
+
+    stated = re.search(pattern, readme)
+    measured = re.search(pattern, result.stdout)
+    assert stated and measured, "the README quotes no dispersions result"
+    for a, b in zip(stated.groups(), measured.groups(), strict=True):
+        assert abs(float(a) - float(b)) < 1.0
+    counts = r"200 samples \(retarget, 3dof\): inserted (\d+)"
+    assert abs(int(re.search(counts, readme)[1]) - int(re.search(counts, result.stdout)[1])) <= 1
