@@ -303,8 +303,8 @@ def dispersions(
                    f"(p {fpr['probability']}, confidence {fpr['confidence']}); "
                    f"3-sigma Gaussian {fpr['gaussian_fpr_kg']:.1f} kg")
     else:
-        typer.echo(f"flight performance reserve: not established ({fpr['note']}); "
-                   f"3-sigma Gaussian {fpr['gaussian_fpr_kg']:.1f} kg")
+        typer.echo(f"flight performance reserve: {fpr['note']} 3-sigma Gaussian "
+                   f"{fpr['gaussian_fpr_kg']:.1f} kg")
     typer.echo(f"success probability {success['estimate']:.4f} (lower bound "
                f"{success['lower_bound']:.4f} at {success['confidence']:.0%}); "
                f"{document['samples_per_s']:.1f} samples/s, {document['wall_s']:.1f} s")
