@@ -20,3 +20,8 @@ class InputError(Exception):
         parts = [p for p in (self.file, self.field_path) if p]
         return ": ".join([*parts, self.problem])
 
+
+
+class ResultError(Exception):
+    """The run ended without a result to state (a plan that did not converge, ...): its
+    reports are written; the CLI prints the message in one line and exits 1."""

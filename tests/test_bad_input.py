@@ -154,7 +154,8 @@ def test_mission_not_a_mapping(tmp_path: Path) -> None:
         ("altitude_m,speed_mps,direction_deg\n0,1,2\n100,abc,3\n", ["line 3", "not a number"]),
         ("altitude_m,speed_mps,direction_deg\n0,1,400\n", ["line 2", "direction_deg"]),
         ("altitude_m,speed_mps,direction_deg\n0,-1,10\n", ["line 2", "speed_mps"]),
-        ("altitude_m,speed_mps,direction_deg\n100,1,10\n0,1,10\n", ["altitude_m", "increase"]),
+        ("altitude_m,speed_mps,direction_deg\n100,1,10\n0,1,10\n",
+         ["line 3: altitude_m", "increase"]),
         ("# only a comment\n", ["empty"]),
     ],
 )

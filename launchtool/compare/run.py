@@ -19,7 +19,7 @@ import yaml
 
 from launchtool.config.files import LoadedMission, load_mission
 from launchtool.config.loading import read_yaml_mapping
-from launchtool.errors import InputError
+from launchtool.errors import InputError, ResultError
 from launchtool.optimize.driver import OptimizationResult, ProgressCallback, optimize
 from launchtool.optimize.run import check_optimisable, run_optimize
 from launchtool.optimize.upper_stage import first_open_phase, upper_stage_nlp
@@ -29,6 +29,7 @@ from launchtool.optimize.variables import (
     steering_document,
 )
 from launchtool.outputs.atomic import write_text_atomic
+from launchtool.outputs.safety import marked_yaml
 from launchtool.simulation.problem import Problem, ProblemInfo, compile_problem
 from launchtool.simulation.run import (
     Trajectory,
@@ -136,7 +137,8 @@ def _reoptimise_upper_stage(plan: Plan, trajectory: Trajectory, phase: int, out_
     for name, fields in upper["phases"].items():  # type: ignore[union-attr]
         phases[name] = {**phases.get(name, {}), **fields}
     document["phases"] = phases
-    write_text_atomic(out_path, yaml.safe_dump(document, sort_keys=False))
+    write_text_atomic(out_path, marked_yaml(yaml.safe_dump(document, sort_keys=False),
+                                            f"compare, {info.mission.name}: {out_path.stem}"))
     return result, bindings
 
 
@@ -151,10 +153,15 @@ def run_compare(mission_path: Path, out_dir: Path, steering_path: Path | None = 
         say("optimising the plain 3DOF (the planners' procedure)")
         planned = run_optimize(mission_path, out_dir / "plan_3dof", model="3dof",
                                progress=progress, prepared=_compile(loaded, "3dof"))
+        from launchtool.optimize.report import write_reports
+
+        # The plan's reports, converged or not: the evidence when it failed, and never an
+        # earlier run's reports beside this plan's steering.
+        write_reports(planned, out_dir / "plan_3dof")
         if not planned.converged:
-            raise InputError(str(mission_path), "optimization",
-                             "the plain-3DOF optimisation did not converge; see "
-                             f"{out_dir / 'plan_3dof' / 'report.md'}")
+            raise ResultError(f"the plain-3DOF optimisation did not converge "
+                              f"({planned.result.message}); see "
+                              f"{out_dir / 'plan_3dof' / 'report.md'}")
         steering_path = planned.steering_path
         plan = Plan(loaded, planned.bindings, planned.result.x,
                     steering_document(loaded.mission, planned.bindings, planned.result.x))

@@ -8,20 +8,33 @@ discrete choice among the profiles of a folder.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
+from launchtool.config.base import (
+    MAX_COEFFICIENT,
+    MAX_MASS_KG,
+    MAX_SEED,
+    WHOLE_FLOAT,
+    Coefficient,
+    Length,
+    Whole,
+)
 from launchtool.config.vehicle import Strict
+
+# Perturbations are in the target's own unit (kg, deg, m) or relative: a draw bounded like a
+# mass keeps nominal * (1 + d) and nominal + d finite.
+Perturbation = Annotated[float, Field(ge=-MAX_MASS_KG, le=MAX_MASS_KG)]
 
 
 class DensityProfile(Strict):
     """Weights of a density multiplier against altitude: the multiplier at altitude h is
     ``1 + (m - 1) w(h)`` for a draw m (linear in between, constant beyond the ends)."""
 
-    altitude_m: list[float] = Field(min_length=1)
-    weight: list[float] = Field(min_length=1)
+    altitude_m: list[Length] = Field(min_length=1)
+    weight: list[Coefficient] = Field(min_length=1)
 
     @model_validator(mode="after")
     def _rows(self) -> DensityProfile:
@@ -41,11 +54,11 @@ class DispersionEntry(Strict):
     name: str | None = None  # column name in the outputs (default: the target path)
     perturbation: Literal["multiplicative", "additive"]
     distribution: Literal["normal", "truncated_normal", "uniform"] = "normal"
-    mean: float = 0.0  # of the perturbation (a bias)
-    sigma: float | None = Field(default=None, gt=0)
-    three_sigma: float | None = Field(default=None, gt=0)
-    lower: float | None = None  # uniform and truncated normal: bounds of the perturbation
-    upper: float | None = None
+    mean: Perturbation = 0.0  # of the perturbation (a bias)
+    sigma: float | None = Field(default=None, gt=0, le=MAX_MASS_KG)
+    three_sigma: float | None = Field(default=None, gt=0, le=3 * MAX_MASS_KG)
+    lower: Perturbation | None = None  # uniform and truncated normal: bounds of the perturbation
+    upper: Perturbation | None = None
     profile: DensityProfile | None = None  # atmosphere.density_scale only
 
     @property
@@ -83,7 +96,9 @@ class WindChoice(Strict):
     """One profile of a wind set per sample: uniformly, or with weights by file name."""
 
     choose_from: str  # a folder of profiles, relative to the file that names it
-    weights: dict[str, float] | None = None  # file name (with or without suffix) -> weight
+    # file name (with or without suffix) -> weight (a negative one is refused where the
+    # names are matched to the folder's files, launchtool/dispersions/inputs.py)
+    weights: dict[str, Annotated[float, Field(le=MAX_COEFFICIENT)]] | None = None
     name: str = "wind_profile"
 
 
@@ -115,15 +130,15 @@ class Correlation(Strict):
 class RetargetSettings(Strict):
     """The per-sample upper-stage re-optimisation (mode retarget)."""
 
-    max_iterations: int = Field(default=40, ge=1, le=1000)
+    max_iterations: Whole = Field(default=40, ge=1, le=1000)
     tolerance: float = Field(default=1e-6, gt=0, lt=1)
 
 
 class DispersionSet(Strict):
     """A Monte Carlo dispersion set."""
 
-    samples: int | None = Field(default=None, ge=1, le=10_000_000)
-    seed: int | None = Field(default=None, ge=0)
+    samples: Annotated[int, Field(ge=1, le=10_000_000), WHOLE_FLOAT] | None = None
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED), WHOLE_FLOAT] | None = None
     entries: list[DispersionEntry] = Field(default_factory=list)
     wind: WindChoice | None = None
     # The wind the nominal plan is optimised and flown in (a file, relative to the file that

@@ -10,19 +10,26 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field, ValidationError
 
-from launchtool.config.loading import load_model, read_yaml_mapping, validate_mapping
+from launchtool.config.base import Strict
+from launchtool.config.loading import (
+    describe_error,
+    file_problem,
+    format_location,
+    load_model,
+    read_yaml_mapping,
+    validate_mapping,
+)
 from launchtool.config.mission import Mission
 from launchtool.config.vehicle import Vehicle
 from launchtool.config.wind import WindProfile, load_wind_profile
 from launchtool.errors import InputError
 
 
-class SteeringFile(BaseModel):
+class SteeringFile(Strict):
     """Steering overrides: per phase name, fields of that phase's steering law."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     mission: str | None = None
     launch_azimuth_deg: float | None = Field(default=None, ge=-360, le=360)
     phases: dict[str, dict[str, Any]] = Field(default_factory=dict)
@@ -55,7 +62,8 @@ def apply_steering(mission: Mission, steering_path: Path, mission_path: Path) ->
             str(steering_path), "mission",
             f"steering is for mission {steering.mission!r}, not {mission.name!r}",
         )
-    data = mission.model_dump(mode="python")
+    # exclude_unset: validated again as the files gave it (defaults would count as "given").
+    data = mission.model_dump(mode="python", exclude_unset=True)
     if steering.launch_azimuth_deg is not None:
         if data.get("launch_site") is None:
             raise InputError(str(steering_path), "launch_azimuth_deg",
@@ -68,18 +76,14 @@ def apply_steering(mission: Mission, steering_path: Path, mission_path: Path) ->
         by_name[name]["steering"] = {**by_name[name]["steering"], **fields}
     try:
         return Mission.model_validate(data)
-    except Exception as exc:  # pydantic ValidationError: report in the steering file's terms
-        errors = getattr(exc, "errors", None)
-        if not errors:
-            raise
-        first = errors()[0]
-        loc = first["loc"]
+    except ValidationError as exc:  # report in the steering file's terms
+        location, message = describe_error(exc.errors()[0], Mission)
         where = "phases"
-        if len(loc) >= 2 and loc[0] == "phases" and isinstance(loc[1], int):
-            where = f"phases.{data['phases'][loc[1]]['name']}." + ".".join(
-                str(x) for x in loc[3:]
-            )
-        raise InputError(str(steering_path), where.rstrip("."), first["msg"]) from None
+        if len(location) >= 2 and location[0] == "phases" and isinstance(location[1], int):
+            # phases[i].steering.FIELD of the mission is phases.NAME.FIELD of the file.
+            rest = location[3:] if location[2:3] == ("steering",) else location[2:]
+            where = format_location(("phases", data["phases"][location[1]]["name"], *rest))
+        raise InputError(str(steering_path), where, message) from None
 
 
 def load_mission(mission_path: Path, steering_path: Path | None = None) -> LoadedMission:
@@ -88,14 +92,16 @@ def load_mission(mission_path: Path, steering_path: Path | None = None) -> Loade
     if steering_path is not None:
         mission = apply_steering(mission, steering_path, mission_path)
     vehicle_path = resolve(mission_path, mission.vehicle)
-    if not vehicle_path.is_file():
-        raise InputError(str(mission_path), "vehicle", f"vehicle file {vehicle_path} not found")
+    problem = file_problem(vehicle_path)
+    if problem is not None:
+        raise InputError(str(mission_path), "vehicle", f"vehicle file {vehicle_path} {problem}")
     vehicle = load_model(Vehicle, vehicle_path)
     wind_path = None
     wind = WindProfile.calm()
     if mission.wind is not None:
         wind_path = resolve(mission_path, mission.wind)
-        if not wind_path.is_file():
-            raise InputError(str(mission_path), "wind", f"wind file {wind_path} not found")
+        problem = file_problem(wind_path)
+        if problem is not None:
+            raise InputError(str(mission_path), "wind", f"wind file {wind_path} {problem}")
         wind = load_wind_profile(wind_path)
     return LoadedMission(mission, vehicle, wind, mission_path, vehicle_path, wind_path)

@@ -6,6 +6,24 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from launchtool.config.base import (
+    MAX_COEFFICIENT,
+    MAX_LENGTH_M,
+    MAX_MASS_KG,
+    MAX_PHASES,
+    MAX_RECORD_STEPS,
+    MAX_SEED,
+    MAX_SPEED_MPS,
+    MAX_TIME_S,
+    WHOLE_FLOAT,
+    Angle,
+    FieldValueError,
+    Length,
+    Rate,
+    Speed,
+    TimeOfFlight,
+    Whole,
+)
 from launchtool.config.dispersions import DispersionSet
 from launchtool.config.vehicle import Strict
 
@@ -18,17 +36,24 @@ WGS84_ROTATION_RATE_RAD_S = 7.2921159e-5
 
 
 class EarthModel(Strict):
-    """Shape, gravity and rotation. Defaults are WGS-84."""
+    """Shape, gravity and rotation. Defaults are WGS-84.
+
+    ``shape: sphere`` is a sphere of ``sphere_radius_m`` (J2 is still normalised to the WGS-84
+    equatorial radius); a sphere of another J2 radius is ``shape: ellipsoid`` with
+    ``flattening: 0``.
+    """
 
     shape: Literal["wgs84", "ellipsoid", "sphere"] = "wgs84"
-    equatorial_radius_m: float = Field(default=WGS84_EQUATORIAL_RADIUS_M, gt=0)
+    equatorial_radius_m: float = Field(default=WGS84_EQUATORIAL_RADIUS_M, ge=1,
+                                       le=MAX_LENGTH_M)
     flattening: float = Field(default=WGS84_FLATTENING, ge=0, lt=0.1)
-    sphere_radius_m: float = Field(default=6371008.8, gt=0)
+    sphere_radius_m: float = Field(default=6371008.8, ge=1, le=MAX_LENGTH_M)
     gravity: Literal["point_mass", "j2"] = "j2"
-    gravitational_parameter_m3_s2: float = Field(default=WGS84_MU_M3_S2, gt=0)
+    # The Sun's is 1.3e20; the tests' "no gravity" cases use 1e-20.
+    gravitational_parameter_m3_s2: float = Field(default=WGS84_MU_M3_S2, gt=0, le=1e21)
     j2: float = Field(default=WGS84_J2, ge=0, lt=0.01)
     rotation: bool = True
-    rotation_rate_rad_s: float = Field(default=WGS84_ROTATION_RATE_RAD_S, ge=0)
+    rotation_rate_rad_s: float = Field(default=WGS84_ROTATION_RATE_RAD_S, ge=0, le=0.01)
 
     @model_validator(mode="after")
     def _wgs84_is_fixed(self) -> EarthModel:
@@ -37,6 +62,18 @@ class EarthModel(Strict):
             or self.flattening != WGS84_FLATTENING
         ):
             raise ValueError("shape wgs84 fixes the radius and flattening; use shape ellipsoid")
+        if self.shape == "sphere":
+            # A sphere's radius is sphere_radius_m: an equatorial_radius_m (or flattening) next
+            # to it reads as the sphere's but would be ignored for the surface.
+            if "equatorial_radius_m" in self.model_fields_set:
+                raise FieldValueError(("equatorial_radius_m",), (
+                    "shape sphere takes its radius from sphere_radius_m, not "
+                    "equatorial_radius_m: give sphere_radius_m instead, or use shape ellipsoid "
+                    "with flattening 0"))
+            if "flattening" in self.model_fields_set:
+                raise FieldValueError(("flattening",), (
+                    "shape sphere has no flattening (its radius is sphere_radius_m): remove "
+                    "flattening, or use shape ellipsoid"))
         return self
 
 
@@ -44,9 +81,10 @@ class AtmosphereModel(Strict):
     """U.S. Standard Atmosphere 1976, an isothermal exponential atmosphere, or none."""
 
     model: Literal["us76", "exponential", "none"] = "us76"
-    density0_kg_m3: float = Field(default=1.225, gt=0)
-    scale_height_m: float = Field(default=7200.0, gt=0)
-    temperature_K: float = Field(default=288.15, gt=0)
+    density0_kg_m3: float = Field(default=1.225, gt=0, le=1000)
+    # exp(-h / H): a scale height of 100 m or more keeps exp(500 m / H) finite.
+    scale_height_m: float = Field(default=7200.0, ge=100, le=MAX_LENGTH_M)
+    temperature_K: float = Field(default=288.15, gt=0, le=1e4)
 
 
 class Environment(Strict):
@@ -70,29 +108,32 @@ class InitialState(Strict):
 
     latitude_deg: float = Field(ge=-90, le=90)
     longitude_deg: float = Field(ge=-180, le=360)
-    altitude_m: float
-    velocity_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    altitude_m: float = Field(ge=-500, le=MAX_LENGTH_M)
+    # strict=False on tuples only: YAML gives a list; the items stay strict numbers.
+    velocity_ned_mps: tuple[Speed, Speed, Speed] = Field(default=(0.0, 0.0, 0.0), strict=False)
     azimuth_deg: float = Field(default=90.0, ge=-360, le=360)
-    attitude_euler_deg: tuple[float, float, float] | None = Field(
-        default=None, description="6DOF: yaw, pitch, roll of the body relative to local NED")
-    body_rates_deg_s: tuple[float, float, float] = Field(
-        default=(0.0, 0.0, 0.0), description="6DOF: inertial body rates p, q, r")
+    attitude_euler_deg: tuple[Angle, Angle, Angle] | None = Field(
+        default=None, strict=False,
+        description="6DOF: yaw, pitch, roll of the body relative to local NED")
+    body_rates_deg_s: tuple[Rate, Rate, Rate] = Field(
+        default=(0.0, 0.0, 0.0), strict=False, description="6DOF: inertial body rates p, q, r")
 
 
 class Tolerances(Strict):
     """How close the insertion state must come to the target to count as met (also the
     optimiser's constraint tolerances)."""
 
-    altitude_m: float = Field(default=1000.0, gt=0)
-    speed_mps: float = Field(default=1.0, gt=0)
-    flight_path_angle_deg: float = Field(default=0.05, gt=0)
-    inclination_deg: float = Field(default=0.1, gt=0)
-    semi_major_axis_m: float = Field(default=1000.0, gt=0)
-    perigee_altitude_m: float = Field(default=1000.0, gt=0)
-    apogee_altitude_m: float = Field(default=1000.0, gt=0)
-    eccentricity: float = Field(default=1e-3, gt=0)
-    raan_deg: float = Field(default=0.1, gt=0)
-    argument_of_perigee_deg: float = Field(default=0.5, gt=0)
+    # Tolerances divide the residuals: bounded below too.
+    altitude_m: float = Field(default=1000.0, ge=1e-9, le=MAX_LENGTH_M)
+    speed_mps: float = Field(default=1.0, ge=1e-9, le=MAX_SPEED_MPS)
+    flight_path_angle_deg: float = Field(default=0.05, ge=1e-9, le=180)
+    inclination_deg: float = Field(default=0.1, ge=1e-9, le=180)
+    semi_major_axis_m: float = Field(default=1000.0, ge=1e-9, le=MAX_LENGTH_M)
+    perigee_altitude_m: float = Field(default=1000.0, ge=1e-9, le=MAX_LENGTH_M)
+    apogee_altitude_m: float = Field(default=1000.0, ge=1e-9, le=MAX_LENGTH_M)
+    eccentricity: float = Field(default=1e-3, ge=1e-9, le=1)
+    raan_deg: float = Field(default=0.1, ge=1e-9, le=360)
+    argument_of_perigee_deg: float = Field(default=0.5, ge=1e-9, le=360)
 
 
 class InsertionTarget(Strict):
@@ -106,13 +147,13 @@ class InsertionTarget(Strict):
     launch epoch); perigee and apogee altitudes are above the equatorial radius.
     """
 
-    altitude_m: float | None = Field(default=None, gt=0)
-    inertial_speed_mps: float | None = Field(default=None, gt=0)
+    altitude_m: float | None = Field(default=None, gt=0, le=MAX_LENGTH_M)
+    inertial_speed_mps: float | None = Field(default=None, gt=0, le=MAX_SPEED_MPS)
     flight_path_angle_deg: float | None = Field(default=None, ge=-90, le=90)
     inclination_deg: float | None = Field(default=None, ge=0, le=180)
-    semi_major_axis_m: float | None = Field(default=None, gt=0)
-    perigee_altitude_m: float | None = Field(default=None, gt=0)
-    apogee_altitude_m: float | None = Field(default=None, gt=0)
+    semi_major_axis_m: float | None = Field(default=None, gt=0, le=MAX_LENGTH_M)
+    perigee_altitude_m: float | None = Field(default=None, gt=0, le=MAX_LENGTH_M)
+    apogee_altitude_m: float | None = Field(default=None, gt=0, le=MAX_LENGTH_M)
     eccentricity: float | None = Field(default=None, ge=0, lt=1)
     raan_deg: float | None = Field(default=None, ge=-360, le=360)
     argument_of_perigee_deg: float | None = Field(default=None, ge=-360, le=360)
@@ -153,9 +194,10 @@ class InsertionTarget(Strict):
 class Placards(Strict):
     """Soft limits monitored on every trajectory (inequality constraints for the optimiser)."""
 
-    max_dynamic_pressure_Pa: float | None = Field(default=None, gt=0)
-    max_q_alpha_Pa_rad: float | None = Field(default=None, gt=0)
-    max_fairing_heating_W_m2: float | None = Field(default=None, gt=0)
+    # A placard also scales its residual (value - placard) / placard: bounded below too.
+    max_dynamic_pressure_Pa: float | None = Field(default=None, ge=1e-3, le=1e9)
+    max_q_alpha_Pa_rad: float | None = Field(default=None, ge=1e-3, le=1e9)
+    max_fairing_heating_W_m2: float | None = Field(default=None, ge=1e-3, le=1e9)
     fairing: str = Field(default="fairing", description="jettison item whose heating is limited")
 
 
@@ -220,9 +262,9 @@ class AttitudeTableSteering(Strict):
     linearly and held beyond the ends; the node values can be optimisation variables."""
 
     law: Literal["attitude_table"]
-    time_s: list[float] = Field(min_length=1)
-    pitch_deg: list[float]
-    yaw_deg: list[float] | None = None
+    time_s: list[TimeOfFlight] = Field(min_length=1)
+    pitch_deg: list[Angle]
+    yaw_deg: list[Angle] | None = None
 
     @model_validator(mode="after")
     def _shape(self) -> AttitudeTableSteering:
@@ -250,11 +292,11 @@ Steering = Annotated[
 class PhaseEnd(Strict):
     """The event that ends a phase: exactly one of the fields."""
 
-    time_s: float | None = Field(default=None, ge=0)
-    duration_s: float | None = Field(default=None, gt=0)
+    time_s: float | None = Field(default=None, ge=0, le=MAX_TIME_S)
+    duration_s: float | None = Field(default=None, gt=0, le=MAX_TIME_S)
     burnout: str | None = None
-    heating_below_W_m2: float | None = Field(default=None, gt=0)
-    altitude_m: float | None = None
+    heating_below_W_m2: float | None = Field(default=None, gt=0, le=1e9)
+    altitude_m: Length | None = None
     insertion: Literal[True] | None = None
 
     @model_validator(mode="after")
@@ -282,8 +324,8 @@ class Phase(Strict):
     ignite: list[str] = Field(default_factory=list)
     jettison: list[str] = Field(default_factory=list)
     aero: str | None = None
-    steps: int | None = Field(default=None, ge=1, le=100000)
-    max_duration_s: float = Field(default=1000.0, gt=0)
+    steps: Annotated[int, Field(ge=1, le=100000), WHOLE_FLOAT] | None = None
+    max_duration_s: float = Field(default=1000.0, gt=0, le=MAX_TIME_S)
     closed_loop: bool = Field(
         default=False,
         description="fly this phase with the rotational model in the enhanced 3DOF and the "
@@ -308,10 +350,15 @@ class RotationalOptions(Strict):
 
 
 class Integration(Strict):
-    """Integrator settings: the step used to size phases that give no ``steps``."""
+    """Integrator settings: the step used to size phases that give no ``steps``.
+
+    The record is sized for ``max_time_s / step_s`` steps plus every phase's ``steps``: that
+    total is limited to MAX_RECORD_STEPS (checked by the mission, before anything is
+    allocated).
+    """
 
     step_s: float = Field(default=0.5, gt=0, le=60)
-    max_time_s: float = Field(default=3000.0, gt=0)
+    max_time_s: float = Field(default=3000.0, gt=0, le=MAX_TIME_S)
 
 
 class OptimizationVariable(Strict):
@@ -325,10 +372,10 @@ class OptimizationVariable(Strict):
 
     name: str = Field(min_length=1)
     target: str = Field(min_length=3)
-    lower: float
-    upper: float
-    scale: float = Field(default=1.0, gt=0)
-    initial: float | None = None
+    lower: float = Field(ge=-MAX_COEFFICIENT, le=MAX_COEFFICIENT)
+    upper: float = Field(ge=-MAX_COEFFICIENT, le=MAX_COEFFICIENT)
+    scale: float = Field(default=1.0, ge=1e-9, le=MAX_COEFFICIENT)  # divides x
+    initial: float | None = Field(default=None, ge=-MAX_COEFFICIENT, le=MAX_COEFFICIENT)
     optimize: bool = True
 
     @model_validator(mode="after")
@@ -344,16 +391,16 @@ class OptimizerSettings(Strict):
     """NLP driver settings."""
 
     method: Literal["SLSQP", "trust-constr"] = "SLSQP"
-    max_iterations: int = Field(default=100, ge=1, le=10000)
+    max_iterations: Whole = Field(default=100, ge=1, le=10000)
     tolerance: float = Field(default=1e-7, gt=0, lt=1)
     finite_difference_step: float = Field(default=1e-6, gt=0, lt=0.1)
-    margin_scale_kg: float = Field(default=1000.0, gt=0)
+    margin_scale_kg: float = Field(default=1000.0, ge=1e-6, le=MAX_MASS_KG)  # divides margin
     # Multi-start (docs/optimization.md, "Local optima"): the first local solve starts from
     # the mission's values; each further one from one of the best points of a space-filling
     # scan of the variables' bounds. The best converged optimum is the result.
-    starts: int = Field(default=1, ge=1, le=64)
-    scan_samples: int = Field(default=256, ge=8, le=65536)
-    scan_seed: int = Field(default=0, ge=0)
+    starts: Whole = Field(default=1, ge=1, le=64)
+    scan_samples: Whole = Field(default=256, ge=8, le=65536)
+    scan_seed: Whole = Field(default=0, ge=0, le=MAX_SEED)
 
 
 class Optimization(Strict):
@@ -383,14 +430,14 @@ class Mission(Strict):
     description: str = ""
     vehicle: str = Field(min_length=1)
     wind: str | None = None
-    payload_mass_kg: float = Field(default=0.0, ge=0)
+    payload_mass_kg: float = Field(default=0.0, ge=0, le=MAX_MASS_KG)
     launch_site: LaunchSite | None = None
     initial_state: InitialState | None = None
     environment: Environment = Environment()
     target: InsertionTarget | None = None
     placards: Placards = Placards()
     integration: Integration = Integration()
-    phases: list[Phase] = Field(min_length=1)
+    phases: list[Phase] = Field(min_length=1, max_length=MAX_PHASES)
     optimization: Optimization | None = None
     rotational: RotationalOptions = RotationalOptions()
     dispersions: DispersionSet | None = None  # `launchtool dispersions` (docs/dispersions.md)
@@ -418,4 +465,40 @@ class Mission(Strict):
             raise ValueError("closed_loop phases must be the first phases (first-stage flight)")
         if self.phases[-1].end.insertion and self.target is None:
             raise ValueError("the last phase ends at insertion but the mission has no target")
+        self._phase_end_times_increase()
+        self._record_fits()
         return self
+
+    def _phase_end_times_increase(self) -> None:
+        """A phase ending at ``time_s`` must end after the time the phases before it are sure
+        to have reached (their last ``time_s`` plus any ``duration_s`` since): else it would
+        be a phase of no duration, flown silently."""
+        reached, source = 0.0, "the start of the flight (0 s)"
+        for index, phase in enumerate(self.phases):
+            end = phase.end
+            if end.time_s is not None:
+                if end.time_s <= reached:
+                    raise FieldValueError(("phases", index, "end", "time_s"), (
+                        f"phase {phase.name!r} ends at {end.time_s:g} s, not after {source}: "
+                        "it would last no time"))
+                reached, source = end.time_s, f"the end of phase {phase.name!r} ({end.time_s:g} s)"
+            elif end.duration_s is not None:
+                reached += end.duration_s
+                source = f"the end of phase {phase.name!r} ({reached:g} s at the earliest)"
+
+    def _record_fits(self) -> None:
+        """The recorded step count stays within MAX_RECORD_STEPS (run.record_capacity sizes
+        the record as max_time_s / step_s plus the phases' steps)."""
+        integration = self.integration
+        # Compared as products: max_time_s / step_s itself may overflow for a tiny step.
+        if integration.max_time_s > MAX_RECORD_STEPS * integration.step_s:
+            raise FieldValueError(("integration",), (
+                f"max_time_s / step_s = {integration.max_time_s / integration.step_s:.4g} "
+                f"recorded steps, more than the limit of {MAX_RECORD_STEPS}: raise step_s "
+                "or lower max_time_s"))
+        explicit = sum(phase.steps or 0 for phase in self.phases)
+        sized = integration.max_time_s / integration.step_s
+        if explicit + sized > MAX_RECORD_STEPS:
+            raise FieldValueError(("phases",), (
+                f"the phases' steps ({explicit}) and max_time_s / step_s ({sized:.0f}) "
+                f"make more than the limit of {MAX_RECORD_STEPS} recorded steps"))

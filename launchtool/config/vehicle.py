@@ -2,17 +2,35 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from launchtool.config.base import (
+    MAX_AREA_M2,
+    MAX_BLOCK_COEFFICIENTS,
+    MAX_COEFFICIENT,
+    MAX_ELEMENTS,
+    MAX_FLOW_KG_S,
+    MAX_FORCE_N,
+    MAX_ISP_S,
+    MAX_LENGTH_M,
+    MAX_MASS_KG,
+    MAX_RATE_DEG_S,
+    MAX_TIME_S,
+    Coefficient,
+    FieldValueError,
+    Flow,
+    Force,
+    Inertia,
+    Length,
+    Mass,
+    Strict,  # also imported from here by the other schemas
+    TimeOfFlight,
+    Whole,
+)
 
 G0_MPS2 = 9.80665  # standard gravity, defines Isp in seconds
-
-
-class Strict(BaseModel):
-    """Base for every file model: unknown keys and NaN/inf are errors."""
-
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
 def _check_table(x: list[float], columns: dict[str, list[float]], x_name: str) -> None:
@@ -28,9 +46,9 @@ def _check_table(x: list[float], columns: dict[str, list[float]], x_name: str) -
 class ThrustTable(Strict):
     """Per-engine vacuum thrust (and optionally mass flow) against time since ignition."""
 
-    time_s: list[float] = Field(min_length=2)
-    thrust_vac_N: list[float]
-    mass_flow_kg_s: list[float] | None = None
+    time_s: list[TimeOfFlight] = Field(min_length=2)
+    thrust_vac_N: list[Force]
+    mass_flow_kg_s: list[Flow] | None = None
 
     @model_validator(mode="after")
     def _shape(self) -> ThrustTable:
@@ -57,14 +75,16 @@ class PropulsionElement(Strict):
 
     name: str = Field(min_length=1)
     kind: Literal["liquid", "solid"] = "liquid"
-    dry_mass_kg: float = Field(ge=0)
-    propellant_mass_kg: float = Field(gt=0)
-    engines: int = Field(default=1, ge=1)
-    thrust_vac_N: float | None = Field(default=None, gt=0)
-    isp_vac_s: float | None = Field(default=None, gt=0)
-    mass_flow_kg_s: float | None = Field(default=None, gt=0)
-    burn_time_s: float | None = Field(default=None, gt=0)
-    nozzle_exit_area_m2: float = Field(default=0.0, ge=0)
+    dry_mass_kg: float = Field(ge=0, le=MAX_MASS_KG)
+    propellant_mass_kg: float = Field(gt=0, le=MAX_MASS_KG)
+    engines: Whole = Field(default=1, ge=1, le=1000)  # the most ever flown on one stage: 33
+    thrust_vac_N: float | None = Field(default=None, gt=0, le=MAX_FORCE_N)
+    # Lower bounds on the divisors of thrust = flow g0 Isp and flow = propellant / time keep
+    # the quotients finite.
+    isp_vac_s: float | None = Field(default=None, ge=1e-3, le=MAX_ISP_S)
+    mass_flow_kg_s: float | None = Field(default=None, ge=1e-9, le=MAX_FLOW_KG_S)
+    burn_time_s: float | None = Field(default=None, ge=1e-3, le=MAX_TIME_S)
+    nozzle_exit_area_m2: float = Field(default=0.0, ge=0, le=MAX_AREA_M2)
     throttle: float = Field(default=1.0, gt=0, le=1.2)
     thrust_table: ThrustTable | None = None
 
@@ -141,7 +161,7 @@ class JettisonItem(Strict):
     """Mass that leaves the vehicle at a phase boundary: payload fairing, interstage."""
 
     name: str = Field(min_length=1)
-    mass_kg: float = Field(ge=0)
+    mass_kg: float = Field(ge=0, le=MAX_MASS_KG)
 
 
 class AeroSet(Strict):
@@ -160,19 +180,19 @@ class AeroSet(Strict):
     """
 
     name: str = Field(min_length=1)
-    reference_area_m2: float = Field(gt=0)
-    reference_length_m: float = Field(default=1.0, gt=0)
-    mach: list[float] = Field(min_length=1)
-    axial_coefficient_power_on: list[float] | None = None
-    drag_coefficient: list[float] | None = None
-    lift_coefficient_slope_per_rad: list[float] | None = None
-    axial_coefficient_power_off: list[float] | None = None
-    normal_force_slope_per_rad: list[float] | None = None
-    center_of_pressure_from_nose_m: list[float] | None = None
-    reference_span_m: float | None = Field(default=None, gt=0)
-    roll_damping_per_rad: float = 0.0
-    pitch_damping_per_rad: float = 0.0
-    yaw_damping_per_rad: float = 0.0
+    reference_area_m2: float = Field(gt=0, le=MAX_AREA_M2)
+    reference_length_m: float = Field(default=1.0, gt=0, le=MAX_LENGTH_M)
+    mach: list[Annotated[float, Field(le=1000)]] = Field(min_length=1)  # negative: _shape
+    axial_coefficient_power_on: list[Coefficient] | None = None
+    drag_coefficient: list[Coefficient] | None = None
+    lift_coefficient_slope_per_rad: list[Coefficient] | None = None
+    axial_coefficient_power_off: list[Coefficient] | None = None
+    normal_force_slope_per_rad: list[Coefficient] | None = None
+    center_of_pressure_from_nose_m: list[Length] | None = None
+    reference_span_m: float | None = Field(default=None, gt=0, le=MAX_LENGTH_M)
+    roll_damping_per_rad: float = Field(default=0.0, ge=-MAX_COEFFICIENT, le=MAX_COEFFICIENT)
+    pitch_damping_per_rad: float = Field(default=0.0, ge=-MAX_COEFFICIENT, le=MAX_COEFFICIENT)
+    yaw_damping_per_rad: float = Field(default=0.0, ge=-MAX_COEFFICIENT, le=MAX_COEFFICIENT)
 
     @property
     def point_mass_form(self) -> bool:
@@ -216,11 +236,11 @@ class MassProperties(Strict):
     """Centre of gravity and moments of inertia of the first-stage configuration (the one
     the rotational models fly) against the propellant remaining on board."""
 
-    propellant_remaining_kg: list[float] = Field(min_length=1)
-    center_of_gravity_from_nose_m: list[float]
-    pitch_inertia_kg_m2: list[float]
-    roll_inertia_kg_m2: list[float] | None = None
-    yaw_inertia_kg_m2: list[float] | None = None
+    propellant_remaining_kg: list[Mass] = Field(min_length=1)
+    center_of_gravity_from_nose_m: list[Length]
+    pitch_inertia_kg_m2: list[Inertia]
+    roll_inertia_kg_m2: list[Inertia] | None = None
+    yaw_inertia_kg_m2: list[Inertia] | None = None
 
     @model_validator(mode="after")
     def _shape(self) -> MassProperties:
@@ -239,6 +259,11 @@ class MassProperties(Strict):
         return self
 
 
+# Smallest non-zero transfer-function coefficient: state space divides by the highest
+# denominator coefficient; (1 + 0.001 s)^10 still has 1e-30.
+MIN_BLOCK_COEFFICIENT = 1e-30
+
+
 class TransferFunction(Strict):
     """A block ``N(x)/D(x)`` with coefficients in ascending powers of x (s or w).
 
@@ -248,11 +273,19 @@ class TransferFunction(Strict):
     """
 
     domain: Literal["s", "w"] = "s"
-    numerator: list[float] = Field(default_factory=lambda: [1.0], min_length=1)
-    denominator: list[float] = Field(default_factory=lambda: [1.0], min_length=1)
+    numerator: list[Coefficient] = Field(default_factory=lambda: [1.0], min_length=1,
+                                         max_length=MAX_BLOCK_COEFFICIENTS)
+    denominator: list[Coefficient] = Field(default_factory=lambda: [1.0], min_length=1,
+                                           max_length=MAX_BLOCK_COEFFICIENTS)
 
     @model_validator(mode="after")
     def _proper(self) -> TransferFunction:
+        for name in ("numerator", "denominator"):
+            for index, value in enumerate(getattr(self, name)):
+                if value != 0.0 and abs(value) < MIN_BLOCK_COEFFICIENT:
+                    raise FieldValueError((name, index), (
+                        f"{value:g} is neither 0 nor at least {MIN_BLOCK_COEFFICIENT:g} in "
+                        "magnitude (the block's state space would overflow)"))
         if self.denominator[0] == 0.0:
             raise ValueError("denominator[0] must not be 0 (a pole at the origin has no "
                              "Bode gain)")
@@ -271,11 +304,11 @@ class GainSchedule(Strict):
     """Gain coefficients of the blocks, piecewise linear in flight time (the flight
     software updates them every sample; breakpoints roughly equidistant)."""
 
-    time_s: list[float] = Field(min_length=1)
-    attitude: list[float]
-    rate_s: list[float]
-    lass_rad_per_mps2: list[float]
-    forward: list[float] | None = None
+    time_s: list[TimeOfFlight] = Field(min_length=1)
+    attitude: list[Coefficient]
+    rate_s: list[Coefficient]
+    lass_rad_per_mps2: list[Coefficient]
+    forward: list[Coefficient] | None = None
 
     @model_validator(mode="after")
     def _shape(self) -> GainSchedule:
@@ -290,9 +323,9 @@ class GainSchedule(Strict):
 class LassWindow(Strict):
     """When the lateral-acceleration (LASS) loop is closed; its gain ramps in and out."""
 
-    close_s: float = Field(ge=0)
-    open_s: float = Field(gt=0)
-    ramp_s: float = Field(default=2.0, ge=0)
+    close_s: float = Field(ge=0, le=MAX_TIME_S)
+    open_s: float = Field(gt=0, le=MAX_TIME_S)
+    ramp_s: float = Field(default=2.0, ge=0, le=MAX_TIME_S)
 
     @model_validator(mode="after")
     def _order(self) -> LassWindow:
@@ -304,9 +337,9 @@ class LassWindow(Strict):
 class Actuator(Strict):
     """Second-order, rate- and position-limited gimbal actuator."""
 
-    natural_frequency_rad_s: float = Field(default=50.0, gt=0)
-    damping: float = Field(default=0.7, gt=0)
-    rate_limit_deg_s: float = Field(default=15.0, gt=0)
+    natural_frequency_rad_s: float = Field(default=50.0, gt=0, le=1e4)
+    damping: float = Field(default=0.7, gt=0, le=100)
+    rate_limit_deg_s: float = Field(default=15.0, gt=0, le=MAX_RATE_DEG_S)
     ideal: bool = Field(default=False, description="unity actuator: delta = command at once")
 
 
@@ -318,11 +351,12 @@ class Autopilot(Strict):
     block's transfer function. The enhanced 3DOF uses the Bode gains ``g_i(t) H_i(0)``.
     """
 
-    sample_rate_hz: float = Field(default=25.0, gt=0)
-    computational_delay_s: float = Field(default=0.04, ge=0)
+    # Flight computers sample at 25-100 Hz; the delay is held as delay x rate samples.
+    sample_rate_hz: float = Field(default=25.0, ge=1, le=1000)
+    computational_delay_s: float = Field(default=0.04, ge=0, le=1)
     gimbal_limit_deg: float = Field(default=6.0, gt=0, le=20)
-    lass_sensor_from_nose_m: float
-    gimbal_from_nose_m: float
+    lass_sensor_from_nose_m: float = Field(ge=-MAX_LENGTH_M, le=MAX_LENGTH_M)
+    gimbal_from_nose_m: float = Field(ge=-MAX_LENGTH_M, le=MAX_LENGTH_M)
     actuator: Actuator = Actuator()
     attitude_block: TransferFunction = TransferFunction()
     rate_block: TransferFunction = TransferFunction()
@@ -330,8 +364,8 @@ class Autopilot(Strict):
     forward_block: TransferFunction = TransferFunction()
     schedule: GainSchedule
     lass_window: LassWindow
-    roll_rate_gain_s: float = Field(default=1.0, ge=0)
-    roll_attitude_gain: float = Field(default=1.0, ge=0)
+    roll_rate_gain_s: float = Field(default=1.0, ge=0, le=MAX_COEFFICIENT)
+    roll_attitude_gain: float = Field(default=1.0, ge=0, le=MAX_COEFFICIENT)
 
 
 class Vehicle(Strict):
@@ -339,8 +373,8 @@ class Vehicle(Strict):
 
     name: str = Field(min_length=1)
     description: str = ""
-    fixed_mass_kg: float = Field(default=0.0, ge=0)
-    elements: list[PropulsionElement] = Field(default_factory=list)
+    fixed_mass_kg: float = Field(default=0.0, ge=0, le=MAX_MASS_KG)
+    elements: list[PropulsionElement] = Field(default_factory=list, max_length=MAX_ELEMENTS)
     jettison_items: list[JettisonItem] = Field(default_factory=list)
     aerodynamics: list[AeroSet] = Field(min_length=1)
     mass_properties: MassProperties | None = None

@@ -16,27 +16,34 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field, ValidationError
 
-from launchtool.config.loading import read_yaml_mapping, validate_mapping
+from launchtool.config.base import MAX_LENGTH_M, MAX_SPEED_MPS, Strict
+from launchtool.config.loading import (
+    NOT_FOUND,
+    describe_error,
+    file_problem,
+    format_location,
+    read_input_text,
+    read_yaml_mapping,
+    validate_mapping,
+)
 from launchtool.errors import InputError
 
 CSV_COLUMNS = ("altitude_m", "speed_mps", "direction_deg")
 
 
-class WindPoint(BaseModel):
+class WindPoint(Strict):
     """One row of a wind profile."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-    altitude_m: float
-    speed_mps: float = Field(ge=0)
+    altitude_m: float = Field(ge=-MAX_LENGTH_M, le=MAX_LENGTH_M)
+    speed_mps: float = Field(ge=0, le=MAX_SPEED_MPS)
     direction_deg: float = Field(ge=0, lt=360)
 
 
-class WindFile(BaseModel):
+class WindFile(Strict):
     """A wind profile in YAML form."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     description: str = ""
     profile: list[WindPoint] = Field(min_length=1)
 
@@ -57,11 +64,15 @@ class WindProfile:
         return WindProfile("calm", zero, zero.copy(), zero.copy())
 
 
-def _from_points(path: Path, points: list[WindPoint], where: str) -> WindProfile:
+def _from_points(path: Path, points: list[WindPoint], places: list[str]) -> WindProfile:
+    """The profile of validated rows; ``places[i]`` leads the field path of row i in errors
+    (``line 14: `` of a CSV file, ``profile[3].`` of a YAML one)."""
     altitude = np.array([p.altitude_m for p in points])
     if np.any(np.diff(altitude) <= 0):
         bad = int(np.argmax(np.diff(altitude) <= 0)) + 1
-        raise InputError(str(path), f"{where}[{bad}].altitude_m", "altitudes must increase")
+        raise InputError(str(path), f"{places[bad]}altitude_m",
+                         f"altitudes must increase ({altitude[bad]:g} m after "
+                         f"{altitude[bad - 1]:g} m)")
     speed = np.array([p.speed_mps for p in points])
     direction = np.radians([p.direction_deg for p in points])
     # Meteorological "from" direction: the air moves toward direction + 180 deg.
@@ -71,10 +82,7 @@ def _from_points(path: Path, points: list[WindPoint], where: str) -> WindProfile
 
 
 def _read_csv(path: Path) -> WindProfile:
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(str(path), "", f"cannot read file ({exc})") from None
+    lines = read_input_text(path).splitlines()
     rows = [
         (n + 1, line)
         for n, line in enumerate(lines)
@@ -90,7 +98,7 @@ def _read_csv(path: Path) -> WindProfile:
             f"line {header_line}",
             f"header must be {','.join(CSV_COLUMNS)}, got {header}",
         )
-    points = []
+    points, places = [], []
     for line_no, line in rows[1:]:
         cells = [c.strip() for c in line.split(",")]
         if len(cells) != 3:
@@ -103,21 +111,26 @@ def _read_csv(path: Path) -> WindProfile:
             raise InputError(str(path), f"line {line_no}", "NaN or infinite value")
         try:
             points.append(WindPoint(**dict(zip(CSV_COLUMNS, values, strict=True))))
-        except ValueError as exc:
-            first = exc.errors()[0]  # type: ignore[attr-defined]
-            raise InputError(str(path), f"line {line_no}.{first['loc'][0]}", first["msg"]) from None
+        except ValidationError as exc:
+            location, message = describe_error(exc.errors()[0], WindPoint)
+            raise InputError(str(path), f"line {line_no}: {format_location(location)}",
+                             message) from None
+        places.append(f"line {line_no}: ")
     if not points:
         raise InputError(str(path), "", "no data rows after the header")
-    return _from_points(path, points, "rows")
+    return _from_points(path, points, places)
 
 
 def load_wind_profile(path: Path) -> WindProfile:
     """Load a wind profile from CSV (``altitude_m,speed_mps,direction_deg``) or YAML."""
-    if not path.is_file():
-        raise InputError(str(path), "", "wind file not found")
+    problem = file_problem(path)
+    if problem is not None:
+        raise InputError(str(path), "", "wind file not found" if problem == NOT_FOUND
+                         else problem)
     if path.suffix.lower() in (".yaml", ".yml"):
         model = validate_mapping(WindFile, read_yaml_mapping(path), path)
-        return _from_points(path, model.profile, "profile")
+        return _from_points(path, model.profile,
+                            [f"profile[{i}]." for i in range(len(model.profile))])
     if path.suffix.lower() == ".csv":
         return _read_csv(path)
     raise InputError(str(path), "", "wind file must end in .csv, .yaml or .yml")
@@ -126,7 +139,9 @@ def load_wind_profile(path: Path) -> WindProfile:
 def load_wind_set(directory: Path) -> list[WindProfile]:
     """Load every profile of a wind set (a directory of CSV/YAML profiles), sorted by name."""
     if not directory.is_dir():
-        raise InputError(str(directory), "", "wind set directory not found")
+        raise InputError(str(directory), "", "wind set directory not found"
+                         if not directory.exists() else "is not a directory (a wind set is "
+                         "a folder of profiles)")
     files = sorted(
         p for p in directory.iterdir() if p.suffix.lower() in (".csv", ".yaml", ".yml")
     )

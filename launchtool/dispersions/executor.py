@@ -71,13 +71,17 @@ class ProcessExecutor:
         os.environ["NUMBA_NUM_THREADS"] = "1"  # read by the spawned interpreters
         try:
             context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(self.workers, mp_context=context,
-                                     initializer=_start_worker, initargs=(spec,)) as pool:
+            pool = ProcessPoolExecutor(self.workers, mp_context=context,
+                                       initializer=_start_worker, initargs=(spec,))
+            try:
                 pending = {pool.submit(_fly_chunk, indices): k for k, indices in chunks.items()}
                 while pending:
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)
                     for future in done:
                         yield pending.pop(future), future.result()
+            finally:
+                # Interrupted or failed: drop the queued chunks instead of flying them all.
+                pool.shutdown(wait=True, cancel_futures=True)
         finally:
             if previous is None:
                 os.environ.pop("NUMBA_NUM_THREADS", None)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from launchtool import interruption
 from launchtool.config.dispersions import DispersionSet
 from launchtool.config.files import load_mission
 from launchtool.dispersions.inputs import (
@@ -138,7 +139,10 @@ class SampleFlyer:
         envelope rows)."""
         indices = np.asarray(indices, dtype=np.int64)
         values = self.draws(indices)
-        rows = [self.fly_sample(values[k])[0] for k in range(len(indices))]
+        rows = []
+        for k in range(len(indices)):
+            interruption.check()  # a signal stops between samples (the chunk is dropped)
+            rows.append(self.fly_sample(values[k])[0])
         return self.table_of(indices, rows, values)
 
     def table_of(self, indices, rows: list[dict], values: np.ndarray | None = None

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import h5py
 import numpy as np
 
 from launchtool import __version__
@@ -20,14 +19,14 @@ from launchtool.dispersions.statistics import (
     margin_summary,
     sensitivity,
 )
-from launchtool.outputs.atomic import atomic_path, write_text_atomic
+from launchtool.outputs.atomic import write_text_atomic
 from launchtool.outputs.dispersion_plots import (
     plot_insertion_scatter,
     plot_margin_distribution,
     plot_q_alpha_envelope,
     plot_sensitivity,
 )
-from launchtool.outputs.hdf5 import write_group
+from launchtool.outputs.hdf5 import atomic_h5, write_group
 from launchtool.outputs.reports import finite_or_none, fmt, markdown_table, write_json
 
 PLACARD_PRECISION = 1e-9  # relative: a placard counts as exceeded beyond this
@@ -202,7 +201,7 @@ def write_samples_h5(path: Path, run: DispersionRun) -> None:
     table, flyer = run.table, run.flyer
     units = {"index": "1", "seed": "1", **{i.column: i.unit for i in flyer.inputs},
              **OUTPUT_UNITS}
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+    with atomic_h5(path) as h5:
         h5.attrs.update({"mission": flyer.info.mission.name, "input_hash": run.input_hash,
                          "tool_version": __version__, "seed": run.spec.seed,
                          "mode": run.spec.mode, "model": run.spec.model,
@@ -224,11 +223,13 @@ def write_samples_h5(path: Path, run: DispersionRun) -> None:
 
 
 def write_report(run: DispersionRun, out_dir: Path) -> dict[str, Any]:
-    """Write dispersions.h5, report.json, report.md and the plots; return the JSON."""
+    """Write report.json, report.md, dispersions.h5 and the plots; return the JSON.
+
+    The small reports first: a failure writing the large HDF5 loses only the HDF5."""
     document = report_document(run)
-    write_samples_h5(out_dir / "dispersions.h5", run)
     write_json(out_dir / "report.json", document)
     write_text_atomic(out_dir / "report.md", report_markdown(document))
+    write_samples_h5(out_dir / "dispersions.h5", run)
     table, mission = run.table, run.flyer.info.mission
     fpr = document["flight_performance_reserve_kg"]
     plot_margin_distribution(table["propellant_margin_kg"], out_dir / PLOTS[0],

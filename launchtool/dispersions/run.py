@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from collections.abc import Callable
@@ -11,14 +12,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from launchtool import interruption
 from launchtool.config.files import load_mission, resolve
 from launchtool.config.loading import read_yaml_mapping
 from launchtool.dispersions.executor import ChunkStore, input_hash, local_executor, split
 from launchtool.dispersions.flight import MODES, JobSpec, SampleFlyer
 from launchtool.dispersions.inputs import load_dispersion_set
 from launchtool.dispersions.sampling import SAMPLINGS
-from launchtool.errors import InputError
-from launchtool.outputs.atomic import write_text_atomic
+from launchtool.errors import InputError, ResultError
+from launchtool.outputs.atomic import OutputError, reason, write_text_atomic
+from launchtool.outputs.manifest import sha256_file
+from launchtool.outputs.safety import marked_yaml
 from launchtool.simulation.run import Trajectory, fly
 
 DEFAULT_SAMPLES = 2000
@@ -43,8 +47,10 @@ class DispersionRun:
     only_flight: Trajectory | None = None  # --only: the sample's recorded flight
 
 
-def _input_files(mission_path: Path, steering: Path | None, dispersions: Path | None
-                 ) -> list[Path]:
+def input_files(mission_path: Path, steering: Path | None, dispersions: Path | None
+                ) -> list[Path]:
+    """Every file a dispersion run reads: mission, vehicle, wind, steering, dispersion file,
+    the wind set's profiles and the planning wind (hashed; never replaced by an output)."""
     loaded = load_mission(mission_path, steering)
     files = [mission_path, loaded.vehicle_path]
     if loaded.wind_path is not None:
@@ -59,6 +65,8 @@ def _input_files(mission_path: Path, steering: Path | None, dispersions: Path | 
         folder = resolve(source, dispersion.wind.choose_from)
         if folder.is_dir():
             files += sorted(p for p in folder.iterdir() if p.is_file())
+    if dispersion.plan_wind is not None:
+        files.append(resolve(source, dispersion.plan_wind))
     return files
 
 
@@ -90,7 +98,7 @@ def run_dispersions(mission_path: Path, out_dir: Path, *, dispersions_path: Path
     loaded = load_mission(mission_path, steering_path)
     dispersion, source = load_dispersion_set(loaded.mission.dispersions, mission_path,
                                              dispersions_path)
-    files = _input_files(mission_path, steering_path, dispersions_path)
+    files = input_files(mission_path, steering_path, dispersions_path)
     samples = samples or dispersion.samples or DEFAULT_SAMPLES
     seed = dispersion.seed if seed is None else seed
     seed = 0 if seed is None else seed
@@ -131,7 +139,10 @@ def run_dispersions(mission_path: Path, out_dir: Path, *, dispersions_path: Path
         table = flyer.table_of([only], [row])
         return DispersionRun(spec, flyer, table, nominal, nominal_margin, digest,
                              time.perf_counter() - begin, 0.0, 1, plan_source, flight)
-    store = ChunkStore(out_dir / ".chunks", digest, resume)
+    try:
+        store = ChunkStore(out_dir / ".chunks", digest, resume)
+    except OSError as error:
+        raise OutputError(out_dir / ".chunks", f"could not be created: {reason(error)}") from None
     chunks = split(samples, CHUNK_SIZE.get(mode, 10))
     done = store.done()
     todo = {k: v for k, v in chunks.items() if k not in done}
@@ -141,12 +152,18 @@ def run_dispersions(mission_path: Path, out_dir: Path, *, dispersions_path: Path
         progress(finished, samples, 0)
     start = time.perf_counter()
     executor = local_executor(min(workers, max(1, len(todo))), flyer)
-    for k, table in executor.run(spec, todo):
-        store.save(k, table)
-        finished += len(chunks[k])
-        flown += len(chunks[k])
-        if progress is not None:
-            progress(finished, samples, flown)
+    with interruption.graceful():  # Ctrl-C: stop between samples, keep committed chunks
+        for k, table in executor.run(spec, todo):
+            try:
+                store.save(k, table)
+            except OSError as error:  # the chunks committed so far stay: --resume goes on
+                raise OutputError(out_dir / ".chunks", f"a chunk could not be written: "
+                                  f"{reason(error)}; --resume flies the rest") from None
+            finished += len(chunks[k])
+            flown += len(chunks[k])
+            if progress is not None:
+                progress(finished, samples, flown)
+            interruption.check()
     flown_s = time.perf_counter() - start
     table = store.load_all()
     return DispersionRun(spec, flyer, table, nominal, nominal_margin, digest,
@@ -166,19 +183,35 @@ def _plan(mission_path: Path, steering_path: Path | None, out_dir: Path, model: 
 
     plan_dir = out_dir / "plan"
     plan = plan_dir / "optimized_steering.yaml"
-    if resume and plan.is_file():
+    if resume and _finished_plan(plan_dir):
         return plan, f"{plan} (optimised by the interrupted run)"
     if log is not None:
         log(f"optimising {probe.info.mission.name} ({model}) for the nominal plan")
     outcome = run_optimize(probe.spec.mission_path, plan_dir, model=model, starts=PLAN_STARTS)
+    if outcome.result.interrupted:
+        raise KeyboardInterrupt("the plan's optimisation was interrupted")
+    from launchtool.optimize.report import write_reports
+
+    # The plan's reports, converged or not: the evidence when it failed, the proof of a
+    # finished plan for --resume (_finished_plan), never an earlier run's beside this plan.
+    write_reports(outcome, plan_dir)
     if not outcome.converged:
-        raise PlanError(f"the nominal optimisation did not converge "
-                        f"({outcome.result.message}): no plan to disperse; give --steering")
+        raise ResultError(f"the nominal optimisation did not converge "
+                          f"({outcome.result.message}): no plan to disperse; see "
+                          f"{plan_dir / 'report.md'}, or give --steering")
     return outcome.steering_path, f"{plan} (optimised: {outcome.final.propellant_margin_kg:.1f} kg)"
 
 
-class PlanError(Exception):
-    """The nominal plan could not be made (exit 1: a result, not an input error)."""
+def _finished_plan(plan_dir: Path) -> bool:
+    """Whether ``plan_dir`` holds a plan some run finished: its report says converged and
+    names the steering file's bytes (an interrupted or killed optimisation leaves a steering
+    file beside an earlier run's report)."""
+    try:
+        report = json.loads((plan_dir / "report.json").read_text(encoding="utf-8"))
+        digest = sha256_file(plan_dir / "optimized_steering.yaml")
+    except (OSError, ValueError):
+        return False
+    return report.get("converged") is True and report.get("steering_sha256") == digest
 
 
 def _planning_mission(mission_path: Path, plan_wind: Path, folder: Path, source: Path,
@@ -198,8 +231,8 @@ def _planning_mission(mission_path: Path, plan_wind: Path, folder: Path, source:
         if isinstance(wind, dict) and isinstance(wind.get("choose_from"), str):
             wind["choose_from"] = str(resolve(mission_path, wind["choose_from"]).absolute())
     path = folder / "mission.yaml"
-    write_text_atomic(path, "# The mission in its planning wind (written by launchtool "
-                      "dispersions)\n" + yaml.safe_dump(data, sort_keys=False))
+    write_text_atomic(path, marked_yaml(yaml.safe_dump(data, sort_keys=False),
+                                        "dispersions: the mission in its planning wind"))
     return path
 
 

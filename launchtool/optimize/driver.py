@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
+from launchtool import interruption
 from launchtool.config.mission import OptimizerSettings
 from launchtool.optimize.nlp import Evaluation, TrajectoryNLP
 
@@ -29,6 +30,7 @@ class OptimizationResult:
     optimality: float = math.nan  # first-order optimality at x (scaled units, see kkt_residual)
     active: list[str] | None = None  # constraints and bounds active at x
     starts: list[dict] | None = None  # every local solve of a multi-start (see optimize)
+    interrupted: bool = False  # stopped by a signal: x is the best point so far
 
 
 ProgressCallback = Callable[[int, float, float], None]
@@ -58,6 +60,7 @@ class _Cache:
     def gradients(self, z: np.ndarray):
         if self.z_grad is not None and np.array_equal(z, self.z_grad):
             return self.grads
+        interruption.check()  # a signal stops the solve at an iteration boundary
         nlp = self.nlp
         free = nlp.free
         hi = nlp.upper[free] / nlp.scale[free]
@@ -88,13 +91,21 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
     begin = time.perf_counter()
     result = _solve_resized(nlp, settings, progress, log)
     solves = [("mission values", result)]
-    if settings.starts > 1:
+    if settings.starts > 1 and not result.interrupted:
         for label, x0 in scan_starts(nlp, settings, settings.starts - 1):
             if log is not None:
                 log(f"local solve from {label}")
             solves.append((label, _solve_resized(nlp.restarted(x0), settings, progress, log)))
+            if solves[-1][1].interrupted:
+                break
         converged = [(k, r) for k, (_, r) in enumerate(solves) if _feasible_optimum(r)]
-        if converged:
+        if solves[-1][1].interrupted:
+            # Stopped: the best converged solve so far, else the interrupted one; either
+            # way the run is reported as interrupted.
+            result = max((r for _, r in converged), default=solves[-1][1],
+                         key=lambda r: r.evaluation.margin_kg)
+            result.interrupted = True
+        elif converged:
             # Best margin; on a tie (within the report's 0.1 kg) the earlier solve.
             best = max(r.evaluation.margin_kg for _, r in converged)
             result = next(r for _, r in converged if r.evaluation.margin_kg >= best - 0.05)
@@ -124,8 +135,10 @@ def _solve_resized(nlp: TrajectoryNLP, settings: OptimizerSettings,
     result = solve_locally(nlp, settings, progress, restore=True)
     iterations = result.iterations
     for _ in range(RESIZE_PASSES):
+        if result.interrupted or not result.success:
+            break
         coarse = nlp.coarser_than_sized(result.x)
-        if not coarse or not result.success:
+        if not coarse:
             break
         if log is not None:
             log(f"re-solving with steps sized at this point ({', '.join(coarse)} too coarse)")
@@ -202,63 +215,73 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
     cache.at(z0)
     initial = cache.evaluation
     assert initial is not None
-    if restore and worst_violation(initial) > RESTORE_ABOVE:
-        z0 = restore_feasibility(cache, z0, bounds)
-    n_eq = len(cache.values[1])
-    n_ineq = len(cache.values[2])
-    iteration = [0]
-
-    def objective(z: np.ndarray) -> float:
-        return float(cache.at(z)[0])
-
-    def objective_grad(z: np.ndarray) -> np.ndarray:
-        return cache.gradients(z)[0].reshape(-1)
-
+    last = [z0]  # the latest iterate: what an interrupted solve keeps
     violations: list[float] = []  # worst violation of every iteration
+    try:
+        if restore and worst_violation(initial) > RESTORE_ABOVE:
+            z0 = restore_feasibility(cache, z0, bounds)
+        n_eq = len(cache.values[1])
+        n_ineq = len(cache.values[2])
+        iteration = [0]
 
-    def report(z: np.ndarray, *_: object) -> None:
-        iteration[0] += 1
-        _, eq, ineq = cache.at(z)
-        evaluation = cache.evaluation
-        assert evaluation is not None
-        worst = worst_violation(evaluation)
-        nlp.counters.history.append((iteration[0], evaluation.margin_kg, worst))
-        if progress is not None:
-            # A failed flight's margin is a surrogate, not a margin: shown as n/a.
-            shown = evaluation.margin_kg if evaluation.status == "inserted" else math.nan
-            progress(iteration[0], shown, worst)
-        violations.append(worst)
-        if stalled(violations):
-            raise _InfeasibleError(z.copy(), iteration[0])
+        def objective(z: np.ndarray) -> float:
+            return float(cache.at(z)[0])
 
-    constraints: list[object] = []
-    if settings.method == "SLSQP":
-        if n_eq:
-            constraints.append({"type": "eq", "fun": lambda z: cache.at(z)[1],
-                                "jac": lambda z: cache.gradients(z)[1]})
-        if n_ineq:
-            constraints.append({"type": "ineq", "fun": lambda z: cache.at(z)[2],
-                                "jac": lambda z: cache.gradients(z)[2]})
-        try:
-            result = minimize(objective, z0, jac=objective_grad, method="SLSQP",
+        def objective_grad(z: np.ndarray) -> np.ndarray:
+            return cache.gradients(z)[0].reshape(-1)
+
+        def report(z: np.ndarray, *_: object) -> None:
+            iteration[0] += 1
+            _, eq, ineq = cache.at(z)
+            evaluation = cache.evaluation
+            assert evaluation is not None
+            worst = worst_violation(evaluation)
+            nlp.counters.history.append((iteration[0], evaluation.margin_kg, worst))
+            if progress is not None:
+                # A failed flight's margin is a surrogate, not a margin: shown as n/a.
+                shown = evaluation.margin_kg if evaluation.status == "inserted" else math.nan
+                progress(iteration[0], shown, worst)
+            violations.append(worst)
+            if stalled(violations):
+                raise _InfeasibleError(z.copy(), iteration[0])
+
+        constraints: list[object] = []
+        if settings.method == "SLSQP":
+            if n_eq:
+                constraints.append({"type": "eq", "fun": lambda z: cache.at(z)[1],
+                                    "jac": lambda z: cache.gradients(z)[1]})
+            if n_ineq:
+                constraints.append({"type": "ineq", "fun": lambda z: cache.at(z)[2],
+                                    "jac": lambda z: cache.gradients(z)[2]})
+            try:
+                result = minimize(objective, z0, jac=objective_grad, method="SLSQP",
+                                  bounds=bounds, constraints=constraints, callback=report,
+                                  options={"maxiter": settings.max_iterations,
+                                           "ftol": settings.tolerance})
+                iterations = int(result.nit)
+            except _InfeasibleError as stop:
+                return _infeasible_result(nlp, cache, stop, bounds, start, initial)
+        else:
+            if n_eq:
+                constraints.append(NonlinearConstraint(lambda z: cache.at(z)[1], 0.0, 0.0,
+                                                       jac=lambda z: cache.gradients(z)[1]))
+            if n_ineq:
+                constraints.append(NonlinearConstraint(lambda z: cache.at(z)[2], 0.0, np.inf,
+                                                       jac=lambda z: cache.gradients(z)[2]))
+            result = minimize(objective, z0, jac=objective_grad, method="trust-constr",
                               bounds=bounds, constraints=constraints, callback=report,
                               options={"maxiter": settings.max_iterations,
-                                       "ftol": settings.tolerance})
+                                       "gtol": settings.tolerance, "xtol": settings.tolerance})
             iterations = int(result.nit)
-        except _InfeasibleError as stop:
-            return _infeasible_result(nlp, cache, stop, bounds, start, initial)
-    else:
-        if n_eq:
-            constraints.append(NonlinearConstraint(lambda z: cache.at(z)[1], 0.0, 0.0,
-                                                   jac=lambda z: cache.gradients(z)[1]))
-        if n_ineq:
-            constraints.append(NonlinearConstraint(lambda z: cache.at(z)[2], 0.0, np.inf,
-                                                   jac=lambda z: cache.gradients(z)[2]))
-        result = minimize(objective, z0, jac=objective_grad, method="trust-constr",
-                          bounds=bounds, constraints=constraints, callback=report,
-                          options={"maxiter": settings.max_iterations,
-                                   "gtol": settings.tolerance, "xtol": settings.tolerance})
-        iterations = int(result.nit)
+    except interruption.SignalStopError as stop:
+        cache.at(last[0])
+        assert cache.evaluation is not None
+        return OptimizationResult(
+            x=nlp.full_x(last[0]), success=False,
+            message=f"interrupted ({stop}) after {len(violations)} iterations; the last "
+            "iterate is kept", iterations=len(violations),
+            trajectories=nlp.counters.trajectories, wall_s=time.perf_counter() - start,
+            evaluation=cache.evaluation, initial=initial, interrupted=True)
     optimality, active = kkt_residual(cache, result.x, bounds)
     message = str(result.message)
     if not result.success:

@@ -8,6 +8,7 @@ from typing import Any
 
 from launchtool.optimize.run import OptimizeOutcome
 from launchtool.outputs.atomic import write_text_atomic
+from launchtool.outputs.manifest import sha256_file
 from launchtool.outputs.reports import (
     finite_or_none,
     fmt,
@@ -68,6 +69,9 @@ def report_document(outcome: OptimizeOutcome) -> dict[str, Any]:
         "max_dynamic_pressure_Pa": float(final.summary[0]),
         "max_q_alpha_Pa_rad": float(final.summary[2]),
         "steering_file": outcome.steering_path.name,
+        # The steering's bytes as written: a report beside another run's steering file
+        # (an interrupted optimisation) does not vouch for it.
+        "steering_sha256": sha256_file(outcome.steering_path),
     }
 
 

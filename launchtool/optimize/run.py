@@ -19,6 +19,7 @@ from launchtool.optimize.variables import (
     steering_document,
 )
 from launchtool.outputs.atomic import write_text_atomic
+from launchtool.outputs.safety import marked_yaml
 from launchtool.simulation.problem import Problem, ProblemInfo
 from launchtool.simulation.run import Trajectory, fly, prepare
 from launchtool.simulation.targets import Residual, trajectory_residuals
@@ -67,8 +68,9 @@ def run_optimize(mission_path: Path, out_dir: Path, model: str = "3dof",
     builder = CaseBuilder(problem, info, bindings)
     initial_x = np.array([b.initial for b in bindings])
     write_text_atomic(out_dir / "initial_steering.yaml",
-                      yaml.safe_dump(steering_document(mission, bindings, initial_x),
-                                     sort_keys=False))
+                      marked_yaml(yaml.safe_dump(steering_document(mission, bindings, initial_x),
+                                                 sort_keys=False),
+                                  f"optimize {model}, {mission.name}: the initial guess"))
     initial = fly(builder.case(initial_x), info, record=False, model=model)
     nlp = TrajectoryNLP(problem, info, bindings)
     assert mission.optimization is not None
@@ -77,9 +79,10 @@ def run_optimize(mission_path: Path, out_dir: Path, model: str = "3dof",
         settings = settings.model_copy(update={"starts": starts})
     result = optimize(nlp, settings, progress, log)
     steering_path = out_dir / "optimized_steering.yaml"
-    write_text_atomic(steering_path, yaml.safe_dump(steering_document(mission, bindings,
-                                                                      result.x),
-                                                    sort_keys=False))
+    write_text_atomic(steering_path,
+                      marked_yaml(yaml.safe_dump(steering_document(mission, bindings, result.x),
+                                                 sort_keys=False),
+                                  f"optimize {model}, {mission.name}: the optimised steering"))
     # The reported optimum is the flight `simulate --steering` replays: the mission's own
     # step sizing with the optimised values (bindings write what the file's values compile to).
     final = fly(builder.case(result.x), info, record=True, model=model)

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import math
+import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import h5py
@@ -45,9 +49,34 @@ def write_group(group: h5py.Group, trajectory: Trajectory) -> None:
         group.attrs[f"insertion_{key}"] = value if math.isfinite(value) else np.nan
 
 
+_in_memory = itertools.count()  # HDF5 wants a distinct name for each open in-memory file
+
+
+@contextlib.contextmanager
+def atomic_h5(path: Path) -> Iterator[h5py.File]:
+    """An HDF5 file to fill, written to ``path`` atomically when the block succeeds; its root
+    ``tool_version`` attribute marks it as this tool's output.
+
+    The file is built in memory and its image written by plain file I/O: a failing disk
+    (full, read-only, a size limit) is then an ordinary OSError (OutputError, exit status 3)
+    and the HDF5 library never holds a half-flushed file, which h5py reports in a flood of
+    ignored exceptions and can crash on at exit.
+    """
+    h5 = h5py.File(f"{path.name}.{os.getpid()}.{next(_in_memory)}", "w", driver="core",
+                   backing_store=False)
+    try:
+        h5.attrs["tool_version"] = __version__
+        yield h5
+        h5.flush()
+        image = h5.id.get_file_image()
+    finally:
+        h5.close()
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(image)
+
+
 def write_trajectories(path: Path, groups: dict[str, Trajectory]) -> None:
     """Write one file with a group per trajectory, atomically."""
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
-        h5.attrs["tool_version"] = __version__
+    with atomic_h5(path) as h5:
         for name, trajectory in groups.items():
             write_group(h5.create_group(name), trajectory)
