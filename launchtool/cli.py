@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from launchtool import interruption
+import launchtool.interruption as interruption
 from launchtool.errors import InputError, ResultError
 from launchtool.outputs.atomic import EXIT_WRITE_FAILED, OutputError
 

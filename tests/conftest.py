@@ -27,3 +27,25 @@ def run_cli(*args: str, cwd: Path = REPO, timeout_s: float = 1200
     """Run the command line the way a user would, in a separate process."""
     return subprocess.run([sys.executable, "-m", "launchtool.cli", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout_s)
+
+
+def run_cli_in_process(*args: str) -> subprocess.CompletedProcess[str]:
+    """The command line run inside this process (the same app, exit codes and streams,
+    without the 1-2 s interpreter start): for the many bad-input cases, which are refused
+    before any flight. The working folder is the repository, as for :func:`run_cli`."""
+    import os
+
+    from typer.testing import CliRunner
+
+    from launchtool.cli import app
+
+    previous = os.getcwd()
+    os.chdir(REPO)
+    try:
+        result = CliRunner().invoke(app, list(args), prog_name="launchtool")
+    finally:
+        os.chdir(previous)
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        raise result.exception
+    return subprocess.CompletedProcess(list(args), result.exit_code, result.stdout,
+                                       result.stderr)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -11,15 +10,12 @@ from typing import Any
 import pytest
 import yaml
 
-from tests.conftest import REPO
+from tests.conftest import REPO, run_cli_in_process
 
 
 def run_simulate(mission: Path, out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "launchtool.cli", "simulate", str(mission), "--out", str(out),
-         *extra],
-        cwd=REPO, capture_output=True, text=True, timeout=300,
-    )
+    """`simulate` in this process (the same app; refused input never flies)."""
+    return run_cli_in_process("simulate", str(mission), "--out", str(out), *extra)
 
 
 def edit_yaml(path: Path, change: Callable[[dict[str, Any]], None]) -> None:

@@ -17,7 +17,7 @@ import yaml
 
 from launchtool.config.files import load_mission
 from launchtool.config.loading import MAX_DEPTH, read_yaml_mapping
-from tests.conftest import REPO, run_cli
+from tests.conftest import REPO, run_cli, run_cli_in_process
 from tests.test_bad_input import assert_input_error, edit_yaml
 
 MISSION = "heavy_185km.yaml"
@@ -25,7 +25,7 @@ VEHICLE = Path("vehicles") / "heavy_titan4_class.yaml"
 
 
 def simulate(mission: Path, out: Path, *extra: str):
-    return run_cli("simulate", str(mission), "--out", str(out), *extra)
+    return run_cli_in_process("simulate", str(mission), "--out", str(out), *extra)
 
 
 def insert_after(path: Path, anchor: str, new_line: str) -> int:

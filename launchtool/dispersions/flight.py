@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from launchtool import interruption
+import launchtool.interruption as interruption
 from launchtool.config.dispersions import DispersionSet
 from launchtool.config.files import load_mission
 from launchtool.dispersions.inputs import (

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from launchtool import interruption
+import launchtool.interruption as interruption
 from launchtool.config.files import load_mission, resolve
 from launchtool.config.loading import read_yaml_mapping
 from launchtool.dispersions.executor import ChunkStore, input_hash, local_executor, split

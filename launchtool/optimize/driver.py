@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
-from launchtool import interruption
+import launchtool.interruption as interruption
 from launchtool.config.mission import OptimizerSettings
 from launchtool.optimize.nlp import Evaluation, TrajectoryNLP
 
