@@ -8,7 +8,6 @@ no output file (``assert_input_error``).
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +17,7 @@ import yaml
 from launchtool.config.files import load_mission
 from launchtool.config.loading import MAX_DEPTH, read_yaml_mapping
 from tests.conftest import REPO, run_cli, run_cli_in_process
-from tests.test_bad_input import assert_input_error, edit_yaml
+from tests.test_bad_input import _set, assert_input_error, edit_yaml
 
 MISSION = "heavy_185km.yaml"
 VEHICLE = Path("vehicles") / "heavy_titan4_class.yaml"
@@ -191,16 +190,6 @@ def test_alias_bomb_is_refused(tmp_path: Path) -> None:
     out = tmp_path / "x.h5"
     assert_input_error(simulate(mission, out), out, str(mission), "a6: ",
                        "more than 10000000 values")
-
-
-def _set(path: list[Any], value: Any) -> Callable[[dict[str, Any]], None]:
-    def change(data: dict[str, Any]) -> None:
-        node = data
-        for key in path[:-1]:
-            node = node[key]
-        node[path[-1]] = value
-
-    return change
 
 
 def _many_phases(data: dict[str, Any]) -> None:
