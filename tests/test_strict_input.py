@@ -230,15 +230,20 @@ BOUND_CASES = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(BOUND_CASES))
-def test_mission_bounds(case: str, mission_copy: Path, tmp_path: Path) -> None:
-    change, fragments = BOUND_CASES[case]
-    mission = mission_copy / MISSION
-    edit_yaml(mission, change)
+def _assert_bound_refused(edited: Path, case: tuple, mission: Path, tmp_path: Path) -> None:
+    """Edit one file of the mission out of bounds: a one-line error naming that file."""
+    change, fragments = case
+    edit_yaml(edited, change)
     out = tmp_path / "x.h5"
     result = simulate(mission, out)
-    assert_input_error(result, out, str(mission), *fragments)
+    assert_input_error(result, out, str(edited), *fragments)
     assert "Warning" not in result.stderr
+
+
+@pytest.mark.parametrize("case", sorted(BOUND_CASES))
+def test_mission_bounds(case: str, mission_copy: Path, tmp_path: Path) -> None:
+    _assert_bound_refused(mission_copy / MISSION, BOUND_CASES[case], mission_copy / MISSION,
+                          tmp_path)
 
 
 VEHICLE_BOUND_CASES = {
@@ -265,13 +270,8 @@ VEHICLE_BOUND_CASES = {
 
 @pytest.mark.parametrize("case", sorted(VEHICLE_BOUND_CASES))
 def test_vehicle_bounds(case: str, mission_copy: Path, tmp_path: Path) -> None:
-    change, fragments = VEHICLE_BOUND_CASES[case]
-    vehicle = mission_copy / VEHICLE
-    edit_yaml(vehicle, change)
-    out = tmp_path / "x.h5"
-    result = simulate(mission_copy / MISSION, out)
-    assert_input_error(result, out, str(vehicle), *fragments)
-    assert "Warning" not in result.stderr
+    _assert_bound_refused(mission_copy / VEHICLE, VEHICLE_BOUND_CASES[case],
+                          mission_copy / MISSION, tmp_path)
 
 
 def test_wind_speed_bound(mission_copy: Path, tmp_path: Path) -> None:

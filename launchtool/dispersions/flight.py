@@ -22,10 +22,8 @@ from pathlib import Path
 import numpy as np
 
 import launchtool.interruption as interruption
-from launchtool.config.dispersions import DispersionSet
 from launchtool.config.files import load_mission
 from launchtool.dispersions.inputs import (
-    DispersedInput,
     apply_inputs,
     load_dispersion_set,
     resolve_inputs,
@@ -66,6 +64,7 @@ OUTPUT_UNITS = {
     "time_max_q_alpha_s": "s",
     "fairing_heating_W_m2": "W/m^2",
     "retarget_iterations": "1",
+    "trajectories": "1",  # flown for this sample (the retarget NLP's included)
 }
 INSERTION_COLUMNS = {"altitude_m": "altitude_m", "inertial_speed_mps": "speed_mps",
                      "flight_path_angle_deg": "flight_path_angle_deg",
@@ -182,6 +181,7 @@ class SampleFlyer:
         row: dict = {"status": STATUS_NAMES.index(flight.status),
                      "propellant_margin_kg": math.nan, "target_met": 0.0,
                      "insertion_time_s": math.nan, "retarget_iterations": math.nan,
+                     "trajectories": 1.0,
                      "max_dynamic_pressure_Pa": float(summary[0]),
                      "time_max_dynamic_pressure_s": float(summary[1]),
                      "max_q_alpha_Pa_rad": float(summary[2]),
@@ -225,7 +225,8 @@ class SampleFlyer:
             "max_iterations": self.dispersion.retarget.max_iterations, "starts": 1})
         result = solve_locally(nlp, settings)
         evaluation = result.evaluation
-        row: dict = {"retarget_iterations": float(result.iterations)}
+        row: dict = {"retarget_iterations": float(result.iterations),
+                     "trajectories": 1.0 + nlp.counters.trajectories}
         converged = (result.success and evaluation.status == "inserted"
                      and worst_violation(evaluation) <= 1.0)
         if not converged:
@@ -239,14 +240,3 @@ class SampleFlyer:
             row["status"] = STATUS_NAMES.index("propellant_depleted")
             row["target_met"] = 0.0
         return row
-
-
-def dispersion_of(mission_path: Path, dispersions_path: Path | None) -> DispersionSet:
-    """The set a run uses (validated), for the command's defaults."""
-    loaded = load_mission(mission_path)
-    return load_dispersion_set(loaded.mission.dispersions, mission_path, dispersions_path)[0]
-
-
-def inputs_units(inputs: list[DispersedInput]) -> dict[str, str]:
-    """Unit of each input column."""
-    return {i.column: i.unit for i in inputs}

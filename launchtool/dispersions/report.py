@@ -70,6 +70,7 @@ def report_document(run: DispersionRun) -> dict[str, Any]:
                                                          limit * (1.0 + PLACARD_PRECISION),
                                                          dispersion.confidence)}
                      for name, limit in limits.items() if limit is not None}
+    samples_per_s = run.flown_samples / run.flown_s if run.flown_s > 0 else None
     inputs = {i.column: table[i.column] for i in flyer.inputs if i.entry is not None}
     drivers = sensitivity(inputs, table["propellant_margin_kg"])
     for item in flyer.inputs:
@@ -112,8 +113,10 @@ def report_document(run: DispersionRun) -> dict[str, Any]:
                               "profiles over total)",
         "sensitivity": drivers,
         "wall_s": run.wall_s,
-        "trajectories_per_s": run.flown_samples / run.flown_s if run.flown_s > 0 else None,
-        "samples_per_s": run.flown_samples / run.flown_s if run.flown_s > 0 else None,
+        "samples_per_s": samples_per_s,
+        # Retarget samples fly their re-optimisation's trajectories too.
+        "trajectories_per_s": (samples_per_s * float(np.mean(table["trajectories"]))
+                               if samples_per_s is not None else None),
         "inputs": [{"name": i.column, "target": i.binding.path, "unit": i.unit,
                     **({"perturbation": i.entry.perturbation,
                         "distribution": i.entry.distribution} if i.entry is not None

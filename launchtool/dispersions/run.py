@@ -111,9 +111,8 @@ def run_dispersions(mission_path: Path, out_dir: Path, *, dispersions_path: Path
         files.append(plan_wind)
         mission_path = _planning_mission(mission_path, plan_wind, out_dir / "plan", source,
                                          dispersions_path is None)
-        probe = SampleFlyer(probe.spec.__class__(mission_path, steering_path,
-                                                 dispersions_path, model, mode, sampling,
-                                                 seed, samples, 0.0))
+        probe = SampleFlyer(JobSpec(mission_path, steering_path, dispersions_path, model,
+                                    mode, sampling, seed, samples, 0.0))
     settings = {"samples": samples, "seed": seed, "model": model, "mode": mode,
                 "sampling": sampling, "steering_given": steering_path is not None}
     digest = input_hash(files, settings)

@@ -15,6 +15,7 @@ CDF. A discrete choice takes the first category whose cumulative weight exceeds 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -39,12 +40,9 @@ def unit_draws(dimensions: int, sampling: str, seed: int, indices: Sequence[int]
     elif sampling in ("lhs", "sobol"):
         engine = (qmc.LatinHypercube(dimensions, seed=seed) if sampling == "lhs"
                   else qmc.Sobol(dimensions, scramble=True, seed=seed))
-        with np.errstate(all="ignore"):
-            import warnings
-
-            with warnings.catch_warnings():  # Sobol balance warning for non-powers of 2
-                warnings.simplefilter("ignore")
-                design = engine.random(total)
+        with warnings.catch_warnings():  # Sobol's balance warning for non-powers of 2
+            warnings.simplefilter("ignore")
+            design = engine.random(total)
         units = design[indices]
     else:
         raise ValueError(f"unknown sampling {sampling!r}")
