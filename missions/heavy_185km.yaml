@@ -84,7 +84,9 @@ phases:
     steering: {law: pitch_rate, rate_deg_s: 0.1839}
 optimization:
   variables:
-    - {name: x1_pitch_over_rate, target: pitch_over.rate_deg_s, lower: 2.0, upper: 5.0}
+    # The kick may be as small as 5 deg: the day's design lofts a weak-wind day's first
+    # stage this way to hold max q (docs/flight_day.md); the plan's optimum is interior.
+    - {name: x1_pitch_over_rate, target: pitch_over.rate_deg_s, lower: 0.5, upper: 5.0}
     - {name: srm_late_pitch_rate, target: srm_late_burn.rate_deg_s, lower: -1.5, upper: 0.5, scale: 0.1}
     - {name: core1_ignition_pitch_rate, target: core1_ignition.rate_deg_s, lower: -1.5, upper: 0.5, scale: 0.1}
     - {name: core1_fairing_pitch_rate, target: core1_with_fairing.rate_deg_s, lower: -1.5, upper: 0.5, scale: 0.1}
@@ -102,6 +104,17 @@ dispersions:
   # The plan is optimised in January's mean wind (the mission's own wind above is a
   # synthetic stressing design profile, kept for placard checks, far from most draws).
   plan_wind: {model: ../winds/cape_canaveral/cape_canaveral_rra2019.h5, month: 1, profile: mean}
+  # The flight-day procedure (the default procedure when this block is present; see
+  # docs/flight_day.md): each sample's first stage is re-designed in its measured wind
+  # (the draw above), q-alpha held at 0.9 of its limit for the wind change until launch.
+  # Max q is held at its limit: the plan sits on it, and a wind change moves the
+  # air-relative speed, which sets q, by a few per cent at most. A go day then flies in
+  # the measured wind plus a change drawn over the lead time.
+  flight_day:
+    placard_fraction: 0.9
+    placard_fractions: {max_dynamic_pressure_Pa: 1.0}
+    lead_time_h: 4.0
+    change_model: ../winds/cape_canaveral_change/cape_canaveral_wind_change.h5
   entries:
     - {target: elements.srm.thrust_scale, name: srm_thrust, perturbation: multiplicative, three_sigma: 0.01}
     - {target: elements.srm.isp_scale, name: srm_isp, perturbation: multiplicative, three_sigma: 0.005}

@@ -208,6 +208,59 @@ class RetargetSettings(Strict):
         "mission's optimization.optimizer.tolerance")
 
 
+#: The placards the day's design holds, by their field in a mission's ``placards`` block.
+PlacardName = Literal["max_dynamic_pressure_Pa", "max_q_alpha_Pa_rad",
+                      "max_fairing_heating_W_m2"]
+Fraction = Annotated[float, Field(gt=0, le=1)]
+
+
+class FlightDaySettings(Strict):
+    """The flight-day procedure (``--procedure flight_day``; docs/flight_day.md): each
+    sample's first stage is re-designed in its measured wind, a day no design flies within
+    the placards is a no-go, and a go day flies its design in the launch-time wind (the
+    measured one plus a drawn wind change over the lead time), upper stages guided."""
+
+    variables: list[str] | None = Field(
+        default=None, min_length=1,
+        description="the mission's optimisation variables the day's design shapes, by name "
+        "(absent: every first-stage one with optimize: true)")
+    placard_fraction: Fraction = Field(
+        default=0.9,
+        description="each placard the design holds is held at this fraction of its limit: "
+        "the margin left for the wind change until launch")
+    placard_fractions: dict[PlacardName, Fraction] = Field(
+        default_factory=dict,
+        description="per placard, by its field in the mission's placards block, a fraction "
+        "in place of placard_fraction (default: none, every placard at placard_fraction)")
+    filter_m: float | None = Field(
+        default=None, gt=0, le=100_000.0,
+        description="length of the vertical running mean applied to the measured wind for "
+        "the design (m; absent: the wind as measured)")
+    lead_time_h: float = Field(
+        default=0.0, ge=0, le=48.0,
+        description="hours from the measurement to launch: the launch-time wind is the "
+        "measured one plus a change drawn over this lead time (0: the measured wind)")
+    change_model: str | None = Field(
+        default=None, min_length=1,
+        description="a wind-change model file (HDF5, as `launchtool winds fit-change` "
+        "writes it), relative to the file that names it; needed when lead_time_h > 0")
+    month: Month | None = Field(
+        default=None,
+        description="the change model's month (absent: the set's wind model month, else the "
+        "file's only month)")
+    max_iterations: Whole = Field(
+        default=30, ge=1, le=1000, description="iteration limit of each design's solve")
+    tolerance: float = Field(
+        default=1e-5, gt=0, lt=1, description="stopping tolerance of each design's solve")
+
+    @model_validator(mode="after")
+    def _change(self) -> FlightDaySettings:
+        if self.lead_time_h > 0 and self.change_model is None:
+            raise FieldValueError(("change_model",), "a lead time needs a wind-change model "
+                                  "to draw the change from (or set lead_time_h: 0)")
+        return self
+
+
 class DispersionSet(Strict):
     """A Monte Carlo dispersion set."""
 
@@ -242,7 +295,11 @@ class DispersionSet(Strict):
         "lower bound")
     retarget: RetargetSettings = Field(
         default=RetargetSettings(),
-        description="the per-sample upper-stage re-optimisation of mode retarget")
+        description="the per-sample upper-stage re-optimisation of procedure retarget")
+    flight_day: FlightDaySettings | None = Field(
+        default=None,
+        description="the flight-day procedure: each sample's first stage designed in its "
+        "measured wind (present: the default procedure)")
 
     @model_validator(mode="after")
     def _names(self) -> DispersionSet:

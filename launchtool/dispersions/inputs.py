@@ -49,8 +49,14 @@ from launchtool.simulation.bindings import (
 )
 from launchtool.simulation.problem import Problem, ProblemInfo, compile_mission
 from launchtool.simulation.records import record_wind, wind_record
-from launchtool.winds.model import WindModel
-from launchtool.winds.references import model_month, model_origin, read_model_profile
+from launchtool.winds.change import WindChangeModel, read_change_models
+from launchtool.winds.model import MONTH_GROUPS, MONTH_LABELS, WindModel
+from launchtool.winds.references import (
+    model_month,
+    model_origin,
+    month_number,
+    read_model_profile,
+)
 
 
 @dataclass(frozen=True)
@@ -78,6 +84,16 @@ class WindModelMonth:
 
 
 @dataclass(frozen=True)
+class WindChangeMonth:
+    """The month of a wind-change model file that the flight-day procedure draws the
+    change until launch from."""
+
+    path: Path  # the file, as the set names it (resolved against its file)
+    sha256: str  # of its bytes
+    model: WindChangeModel
+
+
+@dataclass(frozen=True)
 class DispersionInputs:
     """Every input of a dispersion run, read once and validated."""
 
@@ -90,6 +106,7 @@ class DispersionInputs:
     wind_model: WindModelMonth | None  # wind: {model: ..., month: ...}
     plan_wind: LoadedWind | None
     files: InputFiles  # every byte read: the input hash, the manifest's inputs
+    wind_change: WindChangeMonth | None = None  # flight_day.change_model's month
 
     @property
     def mission_path(self) -> Path:
@@ -118,6 +135,8 @@ class DispersionInputs:
             roles[loaded.wind_path] = "wind file"
         if self.wind_model is not None:
             roles[self.wind_model.path] = "wind model file"
+        if self.wind_change is not None:
+            roles[self.wind_change.path] = "wind-change model file"
         if self.steering_path is not None:
             roles[self.steering_path] = "steering file"
         if self.dispersions_path is not None:
@@ -149,8 +168,36 @@ def load_inputs(mission_path: Path, steering_path: Path | None,
     if dispersion.plan_wind is not None:
         plan_wind = load_named_wind(source, f"{prefix}plan_wind", dispersion.plan_wind, files,
                                     read_model_profile)
+    wind_change = None
+    flight_day = dispersion.flight_day
+    if flight_day is not None and flight_day.change_model is not None:
+        wind_change = _change_month(source, f"{prefix}flight_day", flight_day.change_model,
+                                    flight_day.month if flight_day.month is not None
+                                    else (wind.month if wind is not None else None), files)
     return DispersionInputs(loaded, steering_path, dispersion, source, dispersions_path,
-                            wind_set, wind_model, plan_wind, files)
+                            wind_set, wind_model, plan_wind, files, wind_change)
+
+
+def _change_month(source: Path, field: str, name: str, month: int | str | None,
+                  files: InputFiles) -> WindChangeMonth:
+    """The month of the wind-change model that ``field`` of ``source`` names (None: the
+    file's only month)."""
+    path = resolve(source, name)  # a file: checked
+    try:
+        models = read_change_models(path, files)
+    except InputError as error:
+        raise InputError(str(source), f"{field}.change_model", f"wind-change model file "
+                         f"{error.one_line()}") from None
+    held = ", ".join(MONTH_GROUPS[m] for m in models.months)
+    number = None if month is None else month_number(month)
+    if number is None and len(models.months) > 1:
+        raise InputError(str(source), f"{field}.month", f"the wind-change model {path} holds "
+                         f"months {held}: name one")
+    if number is not None and number not in models.months:
+        raise InputError(str(source), f"{field}.month", f"the wind-change model {path} holds "
+                         f"no {MONTH_LABELS[number]} model (its months: {held})")
+    change = models.month(number)
+    return WindChangeMonth(path, hashlib.sha256(files.data(path)).hexdigest(), change)
 
 
 def _wind_weights(given: dict[str, float] | None, profiles: tuple[WindProfile, ...],
@@ -197,6 +244,10 @@ def load_dispersion_set(mission_dispersions: DispersionSet | None, mission_path:
     if wind is not None and wind.model is not None:
         check_named_path(source, f"{prefix}wind.model", "wind model file",
                          resolve(source, wind.model))
+    flight_day = dispersion.flight_day
+    if flight_day is not None and flight_day.change_model is not None:
+        check_named_path(source, f"{prefix}flight_day.change_model", "wind-change model file",
+                         resolve(source, flight_day.change_model))
     plan = dispersion.plan_wind
     if isinstance(plan, ModelWind):
         check_named_path(source, f"{prefix}plan_wind.model", "wind model file",

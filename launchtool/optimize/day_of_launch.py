@@ -29,6 +29,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from launchtool.config.dispersions import FlightDaySettings
 from launchtool.config.files import LoadedMission
 from launchtool.config.mission import Mission, OptimizerSettings
 from launchtool.config.wind import WindProfile
@@ -108,6 +109,16 @@ class DesignSettings:
     tolerance: float = 1e-5
     max_iterations: int = 30
     margin_scale_kg: float = 10.0
+
+    @classmethod
+    def of(cls, block: FlightDaySettings | None) -> DesignSettings:
+        """The settings of a dispersion file's ``flight_day:`` block (None: the defaults)."""
+        if block is None:
+            return cls()
+        return cls(variables=None if block.variables is None else tuple(block.variables),
+                   placard_fraction=block.placard_fraction,
+                   placard_fractions=dict(block.placard_fractions), filter_m=block.filter_m,
+                   tolerance=block.tolerance, max_iterations=block.max_iterations)
 
     def fraction(self, placard: str) -> float:
         """The fraction of its limit that ``placard`` is held at."""

@@ -31,7 +31,7 @@ YAML_MARKER = "# written by launchtool"  # first line of the YAML files the tool
 SIMULATE_FILE = "simulate.h5"  # `simulate --out FOLDER` writes FOLDER/simulate.h5
 # Sub-folders a run writes with its own optimisation (covered by the parent's manifest).
 NESTED_RUN_FOLDERS = ("plan_3dof", "plain_3dof", "plan")
-_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 # The files each folder command may write (relative to --out). Kept in step with the writers
 # by tests/cli/test_output_safety.py; a name missed here is still never replaced when it is a
@@ -106,8 +106,8 @@ def tool_output_kind(path: Path) -> str | None:
     first line); None when it is not recognisably ours."""
     try:
         with open(path, "rb") as handle:
-            head = handle.read(len(_HDF5_SIGNATURE))
-            if head == _HDF5_SIGNATURE:
+            head = handle.read(len(HDF5_SIGNATURE))
+            if head == HDF5_SIGNATURE:
                 import h5py
 
                 with h5py.File(path, "r") as h5:

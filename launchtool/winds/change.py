@@ -40,9 +40,10 @@ from typing import Any
 import h5py
 import numpy as np
 
-from launchtool.config.loading import NOT_FOUND, file_problem
+from launchtool.config.loading import NOT_FOUND, InputFiles, file_problem
 from launchtool.config.wind import WindProfile
 from launchtool.errors import InputError
+from launchtool.outputs.safety import HDF5_SIGNATURE
 from launchtool.winds.fit import DEFAULT_STEP_M, MIN_PROFILES, common_grid, fit_profiles, on_grid
 from launchtool.winds.model import (
     MONTH_GROUPS,
@@ -341,23 +342,26 @@ def _change_of(path: Path, model: WindModel) -> WindChangeModel:
     return WindChangeModel(model, float(lag), float(exponent))
 
 
-def read_change_models(path: Path) -> ChangeModelFile:
-    """Read and check a wind-change model file; a malformed one is one InputError."""
+def read_change_models(path: Path, files: InputFiles | None = None) -> ChangeModelFile:
+    """Read and check a wind-change model file (through ``files`` when given: its bytes
+    read once per run); a malformed one is one InputError."""
     problem = file_problem(path)
     if problem is not None:
         raise InputError(str(path), "", "wind-change model not found" if problem == NOT_FOUND
                          else problem)
-    if not h5py.is_hdf5(path):
+    data = files.data(path) if files is not None else None
+    if not (data[:8] == HDF5_SIGNATURE if data is not None else h5py.is_hdf5(path)):
         raise InputError(str(path), "", "not an HDF5 file (a wind-change model is the HDF5 "
                          "file `launchtool winds fit-change` writes)")
-    models = read_models(path, file_format=CHANGE_FORMAT)
+    models = read_models(path, files, file_format=CHANGE_FORMAT)
     return ChangeModelFile(path, models.description,
                            {m: _change_of(path, model) for m, model in models.months.items()})
 
 
-def load_change_model(path: Path, month: int | None = None) -> WindChangeModel:
+def load_change_model(path: Path, month: int | None = None,
+                      files: InputFiles | None = None) -> WindChangeModel:
     """One month's wind-change model from a file (see :meth:`ChangeModelFile.month`)."""
-    return read_change_models(path).month(month)
+    return read_change_models(path, files).month(month)
 
 
 def is_change_file(path: Path) -> bool:
