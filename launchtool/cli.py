@@ -410,8 +410,12 @@ def dispersions(
     steering: Annotated[Path | None, typer.Option(
         metavar="STEERING.yaml",
         help="Steering YAML to disperse (default: optimise the mission first)")] = None,
-    mode: Annotated[str, typer.Option(metavar="open_loop|retarget|guided",
-                                      help="How each sample reaches the target")] = "retarget",
+    procedure: Annotated[str | None, typer.Option(
+        metavar="flight_day|guided|retarget|open_loop",
+        help="How each sample is flown (default: flight_day when the set has a flight_day "
+        "block, else guided when the upper stages can be guided, else open_loop)")] = None,
+    mode: Annotated[str | None, typer.Option(hidden=True, help="Old name of --procedure")
+                    ] = None,
     sampling: Annotated[str, typer.Option(metavar="random|lhs|sobol",
                                           help="Design of the draws")] = "random",
     workers: Annotated[int | None, typer.Option(
@@ -439,11 +443,15 @@ def dispersions(
     from launchtool.outputs.manifest import FolderRun, check_steering_source
     from launchtool.outputs.safety import SCRATCH_FOLDERS, check_output_folder, run_files
 
-    check_options(mode, sampling, model, scheduler, workers)
+    if mode is not None and procedure is not None and mode != procedure:
+        raise InputError(None, "--mode", f"is the old name of --procedure: give one ({mode!r} "
+                         f"against {procedure!r})")
+    procedure = procedure or mode
+    check_options(procedure, sampling, model, scheduler, workers)
     terminal.watch_compilation(cores=1)
     inputs = load_inputs(mission, steering, dispersions_file)  # every input file, read once
-    settings = run_settings(inputs, samples=samples, seed=seed, model=model, mode=mode,
-                            sampling=sampling, histories=histories)
+    settings = run_settings(inputs, samples=samples, seed=seed, model=model,
+                            procedure=procedure, sampling=sampling, histories=histories)
     out_dir = out or default_output(inputs.loaded.mission.name, "dispersions")
     roles = inputs.roles()
     check_output_folder(out_dir, run_files("dispersions", steering_given=steering is not None,

@@ -67,14 +67,15 @@ class SampleFlyer:
         flown = []
         for k in range(len(indices)):
             interruption.check()  # a signal stops between samples (the chunk is dropped)
-            flown.append(self._measure(self.procedure.fly(values[k]), values[k]))
+            flown.append(self._measure(self.procedure.fly(values[k], int(indices[k])),
+                                       values[k]))
         return self._table(indices, values, flown)
 
     def fly_one(self, index: int) -> tuple[Table, Trajectory]:
         """Fly sample ``index`` alone: its table (one row) and its recorded flight."""
         indices = np.array([index], dtype=np.int64)
         values = self.draws.values(indices)
-        sample = self.procedure.fly(values[0])
+        sample = self.procedure.fly(values[0], index)
         return self._table(indices, values, [self._measure(sample, values[0])]), sample.flight
 
     def _measure(self, sample: SampleFlight, values: np.ndarray) -> MeasuredSample:
@@ -82,9 +83,16 @@ class SampleFlyer:
         wind it flew (taken right after the flight: a model's draw is still at hand)."""
         history = sample.flight.history
         times = self.envelope_time_s
-        envelope = np.where(times <= history["time"][-1],
-                            resample_history(history, "q_alpha", times), math.nan)
-        kept = decimated(history, self.history_time_s) if self.history_time_s.size else None
+        # A sample not launched has no envelope and no history: NaN throughout, as after a
+        # flight's end.
+        end_s = history["time"][-1] if sample.launched else -math.inf
+        envelope = np.where(times <= end_s, resample_history(history, "q_alpha", times),
+                            math.nan)
+        kept = None
+        if self.history_time_s.size:
+            kept = decimated(history, self.history_time_s)
+            if not sample.launched:
+                kept[:] = math.nan
         wind = self.procedure.flown_wind(values) if self.wind_summary is not None else None
         return MeasuredSample(sample.result, envelope, kept, wind)
 

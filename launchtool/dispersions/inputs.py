@@ -174,6 +174,11 @@ def load_inputs(mission_path: Path, steering_path: Path | None,
         wind_change = _change_month(source, f"{prefix}flight_day", flight_day.change_model,
                                     flight_day.month if flight_day.month is not None
                                     else (wind.month if wind is not None else None), files)
+        try:
+            wind_change.model.scales(flight_day.lead_time_h)
+        except InputError as error:
+            raise InputError(str(source), f"{prefix}flight_day.lead_time_h",
+                             error.problem) from None
     return DispersionInputs(loaded, steering_path, dispersion, source, dispersions_path,
                             wind_set, wind_model, plan_wind, files, wind_change)
 

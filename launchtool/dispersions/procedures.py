@@ -75,6 +75,9 @@ class SampleFlight:
 
     result: SampleResult
     flight: Trajectory
+    # False: the sample was not launched (a flight-day no-go); ``flight`` is then another
+    # flight of it (the plan's), kept for --only, never in the envelope or the histories.
+    launched: bool = True
 
 
 @dataclass(frozen=True)
@@ -101,6 +104,9 @@ class Procedure(ABC):
     # Its own output columns (name -> unit) after the shared ones: its results are then a
     # SampleResult subclass whose row() adds them.
     columns: ClassVar[dict[str, str]] = {}
+    # A column of its own whose 1 marks the samples that were launched: the margin, reserve
+    # and placard statistics are then over those (None: every sample was).
+    launched_column: ClassVar[str | None] = None
 
     def __init__(self, plan: LoadedMission, model: str, inputs: DispersionInputs,
                  seed: int) -> None:
@@ -132,9 +138,10 @@ class Procedure(ABC):
         return fly(self.case(values), self.info, record=True, model=self.model)
 
     @abstractmethod
-    def fly(self, values: np.ndarray | None) -> SampleFlight:
+    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
         """Fly one sample: its flown input values (one per bound input, file units), or
-        ``None`` for the undispersed vehicle."""
+        ``None`` for the undispersed vehicle; ``index``, its number in the set (what a
+        draw of its own, beside the unit cube's, is seeded by)."""
 
     def report_blocks(self, table: Table) -> dict[str, Any]:
         """Its own blocks of report.json (computed from the table), none by default."""
@@ -176,7 +183,7 @@ class OpenLoop(Procedure):
         case = super().case(values)
         return case._replace(integration=case.integration._replace(burn_past_depletion=True))
 
-    def fly(self, values: np.ndarray | None) -> SampleFlight:
+    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
         """The plan as it flies."""
         flight = self.fly_plan(values)
         return SampleFlight(measured(flight, self.info.mission.target), flight)
@@ -257,7 +264,7 @@ class Retarget(Procedure):
             "tolerance": retarget.tolerance, "max_iterations": retarget.max_iterations,
             "starts": 1})
 
-    def fly(self, values: np.ndarray | None) -> SampleFlight:
+    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
         """The first stage on the plan; the upper stage re-planned from wherever it hands
         over, whatever the plan's own upper-stage steering would have done from there."""
         flight = self.fly_plan(values)
@@ -303,7 +310,7 @@ class Guided(Procedure):
         re-plans from is where the guidance takes over."""
         return with_guided_upper_stage(plan)
 
-    def fly(self, values: np.ndarray | None) -> SampleFlight:
+    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
         """The flight, with the last guidance cycle's verdict once the guidance ran."""
         flight = self.fly_plan(values)
         result = measured(flight, self.info.mission.target)

@@ -39,8 +39,8 @@ def report_document(run: DispersionRun, statistics: DispersionStatistics,
     return {
         "mission": procedure.info.mission.name,
         "model": settings.model,
-        "mode": settings.mode,
-        "mode_description": procedure.description,
+        "procedure": settings.procedure,
+        "procedure_description": procedure.description,
         "sampling": settings.sampling,
         "seed": settings.seed,
         "plan": run.job.plan_source,
@@ -109,9 +109,9 @@ def report_markdown(document: dict[str, Any], procedure: Procedure) -> str:
     success = document["success_probability"]
     samples = document["samples"]
     lines = [
-        f"# Dispersions of `{document['mission']}` ({document['model']}, {document['mode']})",
+        f"# Dispersions of `{document['mission']}` ({document['model']}, {document['procedure']})",
         "",
-        f"Mode: {document['mode_description']}. Plan: {document['plan']}. Sampling "
+        f"Procedure: {document['procedure_description']}. Plan: {document['plan']}. Sampling "
         f"{document['sampling']}, seed {document['seed']}; {samples['completed']} of "
         f"{samples['requested']} samples; {document['wall_s']:.1f} s "
         f"({fmt(document['samples_per_s'], 3)} samples/s).",
@@ -237,7 +237,7 @@ def terminal_summary(document: dict[str, Any], out_dir: Path) -> TerminalSummary
     fpr = document["flight_performance_reserve_kg"]
     success = document["success_probability"]
     by_status = ", ".join(f"{k} {v}" for k, v in document["samples"]["by_status"].items())
-    counts = (f"{document['samples']['completed']} samples ({document['mode']}, "
+    counts = (f"{document['samples']['completed']} samples ({document['procedure']}, "
               f"{document['model']}): {by_status}")
     reserve = f"{fpr['fpr_kg']:.1f} kg" if fpr["established"] else "not established"
     success_text = (f"success probability {success['estimate']:.4f} (lower bound "

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+import launchtool.dispersions.flight_day  # noqa: F401  (registers --procedure flight_day)
 import launchtool.interruption as interruption
 from launchtool.config.files import LoadedMission, SteeringFile, apply_steering, load_steering
 from launchtool.config.loading import InputFiles, validate_mapping
@@ -56,17 +57,18 @@ class RunSettings:
     samples: int
     seed: int
     model: str
-    mode: str
+    procedure: str
     sampling: str
     steering_given: bool
     histories: bool
 
 
-def check_options(mode: str, sampling: str, model: str, scheduler: str | None = None,
-                  workers: int | None = None) -> None:
-    """Refuse what this version cannot run (exit 2, before anything is read or written)."""
-    if mode not in PROCEDURES:
-        raise InputError(None, "--mode", f"unknown mode {mode!r} (modes: "
+def check_options(procedure: str | None, sampling: str, model: str,
+                  scheduler: str | None = None, workers: int | None = None) -> None:
+    """Refuse what this version cannot run (exit 2, before anything is read or written);
+    ``procedure`` None: the default, chosen once the mission is read."""
+    if procedure is not None and procedure not in PROCEDURES:
+        raise InputError(None, "--procedure", f"unknown procedure {procedure!r} (procedures: "
                          f"{', '.join(PROCEDURES)})")
     if sampling not in SAMPLINGS:
         raise InputError(None, "--sampling", f"unknown sampling {sampling!r} "
@@ -82,15 +84,29 @@ def check_options(mode: str, sampling: str, model: str, scheduler: str | None = 
         check_scheduler(scheduler)
 
 
+def default_procedure(inputs: DispersionInputs) -> str:
+    """The procedure a run flies when none is asked for (README, docs/dispersions.md):
+    ``flight_day`` when the set has a ``flight_day:`` block (the first stage designed in
+    each sample's measured wind, the upper stages guided); else ``guided`` when the
+    mission's upper stages can be guided (it has a target and its last phase ends at
+    insertion); else ``open_loop``."""
+    mission = inputs.loaded.mission
+    guidable = mission.target is not None and mission.phases[-1].end.insertion
+    if guidable and inputs.dispersion.flight_day is not None and mission.optimization:
+        return "flight_day"
+    return "guided" if guidable else "open_loop"
+
+
 def run_settings(inputs: DispersionInputs, *, samples: int | None = None,
-                 seed: int | None = None, model: str = "3dof", mode: str = "retarget",
+                 seed: int | None = None, model: str = "3dof", procedure: str | None = None,
                  sampling: str = "random", histories: bool = False) -> RunSettings:
     """The run's settings: the options given, else the dispersion file's, else the
-    defaults."""
+    defaults (the procedure: :func:`default_procedure`)."""
     dispersion = inputs.dispersion
     seed = dispersion.seed if seed is None else seed
     return RunSettings(samples or dispersion.samples or DEFAULT_SAMPLES,
-                       0 if seed is None else seed, model, mode, sampling,
+                       0 if seed is None else seed, model,
+                       procedure or default_procedure(inputs), sampling,
                        inputs.steering_path is not None, histories)
 
 
@@ -194,7 +210,7 @@ def prepare_job(inputs: DispersionInputs, settings: RunSettings, out_dir: Path, 
     """The plan, the procedure prepared from it, the nominal flown; the undispersed sample
     flown once, which loads every compiled function into this process (and the numba
     cache) before any worker starts."""
-    procedure_class = PROCEDURES[settings.mode]
+    procedure_class = PROCEDURES[settings.procedure]
     plan = make_plan(inputs, settings, out_dir, procedure_class, resume, log)
     procedure = procedure_class(plan.mission, settings.model, inputs, settings.seed)
     nominal = fly(procedure.problem, procedure.info, record=True, model=settings.model)
@@ -279,7 +295,7 @@ def statistics_settings(inputs: DispersionInputs, job: DispersionJob) -> Statist
         tuple(i.column for i in bound if i.entry is not None)
         + (tuple(SUMMARY_UNITS) if any(i.drawn_alone for i in bound) else ()),
         tuple(i.column for i in bound if i.entry is None and not i.drawn_alone),
-        tuple(job.flyer.wind_columns))
+        tuple(job.flyer.wind_columns), job.procedure.launched_column)
 
 
 @one_blas_thread()  # the same numbers as the workers', on any machine
@@ -292,7 +308,7 @@ def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Pa
     ``progress(done, total, flown_now)`` follows the samples. ``scheduler``: a Dask
     scheduler's address or ``local:N`` (else the local pool of ``workers`` processes)."""
     begin = time.perf_counter()
-    check_options(settings.mode, settings.sampling, settings.model, scheduler, workers)
+    check_options(settings.procedure, settings.sampling, settings.model, scheduler, workers)
     if only is not None and not 0 <= only < settings.samples:
         raise InputError(None, "--only", f"sample {only} is not in 0..{settings.samples - 1}")
     job = prepare_job(inputs, settings, out_dir, resume=resume or only is not None, log=log)

@@ -386,6 +386,10 @@ class StatisticsSettings:
     continuous_inputs: tuple[str, ...]  # input columns regressed on (sensitivity)
     choice_inputs: tuple[str, ...]  # discrete choices (the wind profile): eta^2
     wind_columns: tuple[str, ...] = ()  # the summary of each sample's wind, if they differ
+    # A column whose 1 marks the launched samples (a flight day's go days): the margin,
+    # success, reserve, placard and sensitivity figures are over those alone, conditioned
+    # on launch (Hanson & Beard); None: every sample was launched.
+    launched_column: str | None = None
 
 
 @dataclass(frozen=True)
@@ -403,22 +407,36 @@ class DispersionStatistics:
     winds: dict[str, Any] | None = None  # the samples' winds by outcome (None: one wind)
 
 
+def launched(table: Table, settings: StatisticsSettings) -> Table:
+    """The rows of the samples that were launched (every row, unless the settings name a
+    launched column)."""
+    if settings.launched_column is None:
+        return table
+    rows = table[settings.launched_column] == 1.0
+    return {name: column[rows] for name, column in table.items()}
+
+
 def summarise(table: Table, settings: StatisticsSettings) -> DispersionStatistics:
-    """Every statistic of a set's table."""
+    """Every statistic of a set's table: the status counts and the winds of every sample,
+    the rest over the launched ones (:func:`launched`)."""
+    every = table
+    table = launched(table, settings)
     status = table["status"]
     n = int(status.size)
     reached = np.isin(status, [Status.INSERTED.code, Status.PROPELLANT_DEPLETED.code])
     margins = np.where(reached, table["propellant_margin_kg"], -np.inf)
     successes = int(np.sum(settings.success.holds(table)))
     return DispersionStatistics(
-        completed=n,
-        by_status={str(s): int(np.sum(status == s.code)) for s in STATUSES
-                   if np.any(status == s.code)},
+        completed=int(every["status"].size),
+        by_status={str(s): int(np.sum(every["status"] == s.code)) for s in STATUSES
+                   if np.any(every["status"] == s.code)},
         success_probability={
             "estimate": successes / n if n else None,
             "successes": successes,
+            "samples": n,
             "confidence": settings.confidence,
-            "lower_bound": clopper_pearson_lower(successes, n, settings.confidence),
+            "lower_bound": clopper_pearson_lower(successes, n, settings.confidence) if n
+            else None,
             "method": "Clopper-Pearson, one-sided",
             "definition": settings.success.definition,
         },
@@ -428,7 +446,7 @@ def summarise(table: Table, settings: StatisticsSettings) -> DispersionStatistic
         placards=placard_exceedances(table, settings.placard_limits, settings.confidence),
         sensitivity=margin_drivers(table, settings.continuous_inputs, settings.choice_inputs),
         trajectories_per_sample=float(np.mean(table["trajectories"])),
-        winds=(wind_outcomes(table, settings.success.holds(table), settings.wind_columns)
+        winds=(wind_outcomes(every, settings.success.holds(every), settings.wind_columns)
                if settings.wind_columns else None),
     )
 

@@ -87,7 +87,7 @@ def write_samples_h5(path: Path, run: DispersionRun, q_alpha: TimeMajorCopy) -> 
     with atomic_h5(path, on_disk=True) as h5:
         h5.attrs.update({"mission": run.procedure.info.mission.name,
                          "input_hash": run.input_hash, "tool_version": __version__,
-                         "seed": run.settings.seed, "mode": run.settings.mode,
+                         "seed": run.settings.seed, "procedure": run.settings.procedure,
                          "model": run.settings.model, "sampling": run.settings.sampling})
         samples = h5.create_group("samples")
         for name, unit in units.items():

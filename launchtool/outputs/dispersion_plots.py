@@ -316,3 +316,38 @@ def sensitivity_figure(rows: list[dict], top: int = 15) -> Figure:
     axes.set_title("Margin sensitivity (blue: positive, red: negative correlation)")
     axes.grid(True, axis="x", alpha=0.3)
     return figure
+
+
+def plot_paired_margins(plan_margin_kg: np.ndarray, design_margin_kg: np.ndarray, path: Path
+                        ) -> None:
+    """Write :func:`paired_margins_figure` as a PNG at ``path``."""
+    save_png(paired_margins_figure(plan_margin_kg, design_margin_kg), path)
+
+
+def paired_margins_figure(plan_margin_kg: np.ndarray, design_margin_kg: np.ndarray) -> Figure:
+    """The day's design's margin against the seasonal plan's, one point per go day (the
+    same vehicle in the same launch-time wind), with the line of equal margins: points
+    above it are days the design kept more. A day on which the plan failed (no margin) is
+    left out and counted in the title."""
+    plan = np.asarray(plan_margin_kg, dtype=float).ravel()
+    design = np.asarray(design_margin_kg, dtype=float).ravel()
+    if plan.size != design.size:
+        raise ValueError(f"{plan.size} plan margins but {design.size} design margins")
+    both = np.isfinite(plan) & np.isfinite(design)
+    figure = new_figure()
+    axes = figure.subplots()
+    if not both.any():
+        _empty(axes, "no go day on which both flights inserted")
+    else:
+        axes.scatter(plan[both], design[both], s=10, color="tab:blue", alpha=0.6)
+        low = float(min(plan[both].min(), design[both].min()))
+        high = float(max(plan[both].max(), design[both].max()))
+        axes.plot([low, high], [low, high], color="0.4", linestyle="--", linewidth=1,
+                  label="equal margins")
+        _legend_if_any(axes, loc="lower right")
+    axes.set_xlabel("seasonal plan: propellant margin (kg)")
+    axes.set_ylabel("the day's design: propellant margin (kg)")
+    hidden = int(np.sum(np.isfinite(design) & ~np.isfinite(plan)))
+    axes.set_title(f"Go days, paired: {int(both.sum())} shown"
+                   + (f", {hidden} on which the plan failed" if hidden else ""))
+    return figure

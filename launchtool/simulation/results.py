@@ -29,7 +29,8 @@ from launchtool.simulation.problem import ProblemInfo
 
 
 class Status(StrEnum):
-    """How a flight ended (or, ``NOT_CONVERGED``, how a sample's re-planning did).
+    """How a flight ended (or, ``NOT_CONVERGED``, how a sample's re-planning did; ``NO_GO``,
+    that a flight-day sample was not launched).
 
     A member equals its name as a string (``Status.INSERTED == "inserted"``), which is how
     reports and HDF5 attributes spell it; :attr:`code` is the integer a table of samples
@@ -46,6 +47,9 @@ class Status(StrEnum):
     # Never the end of a flight: a dispersed sample whose upper-stage re-optimisation did
     # not converge (dispersions --mode retarget).
     NOT_CONVERGED = "not_converged"
+    # Never the end of a flight: a flight-day sample whose measured wind no first-stage
+    # design flies within the placards (dispersions --procedure flight_day): not launched.
+    NO_GO = "no_go"
 
     @property
     def code(self) -> int:
@@ -74,6 +78,7 @@ _CODES = {
     Status.TUMBLING: propagator.STATUS_TUMBLING,
 }
 _CODES[Status.NOT_CONVERGED] = max(_CODES.values()) + 1
+_CODES[Status.NO_GO] = max(_CODES.values()) + 1
 _BY_CODE = {code: status for status, code in _CODES.items()}
 #: Every status in code order: ``STATUS_NAMES[code]`` (HDF5's ``status_names`` attribute).
 STATUS_NAMES: tuple[str, ...] = tuple(str(_BY_CODE[c]) for c in range(len(_BY_CODE)))

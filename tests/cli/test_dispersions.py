@@ -126,7 +126,7 @@ def test_sample_mission_end_to_end(sample_run) -> None:
         assert (out / name).is_file(), name
     assert not (out / ".chunks").exists()
     report = json.loads((out / "report.json").read_text())
-    assert report["mode"] == "retarget" and report["seed"] == 7
+    assert report["procedure"] == "retarget" and report["seed"] == 7
     samples = report["samples"]
     assert samples["requested"] == samples["completed"] == 200
     assert sum(samples["by_status"].values()) == 200
@@ -458,7 +458,7 @@ def test_a_procedure_is_one_class(sample_run, tmp_path: Path, monkeypatch) -> No
         assert h5["samples/q_alpha_share"].attrs["units"] == "1"
     limit = report["placards"]["max_q_alpha_Pa_rad"]["limit"]
     assert np.array_equal(rows["q_alpha_share"], rows["max_q_alpha_Pa_rad"] / limit)
-    assert report["mode_description"] == PeakLoads.description
+    assert report["procedure_description"] == PeakLoads.description
     assert report["success_probability"]["definition"] == "inserted, whatever is left"
     median = float(np.median(rows["q_alpha_share"]))
     assert report["median_q_alpha_share"] == median

@@ -265,7 +265,7 @@ def test_a_run_whose_client_dies_resumes(plan, cluster, serial, tmp_path: Path) 
 def test_workers_need_no_input_file(plan, mission_copy: Path, tmp_path: Path) -> None:
     """The shipped flyer flies from its own bytes once the input files are gone."""
     inputs = load_inputs(mission_copy / "heavy_185km.yaml", plan, None)
-    settings = run_settings(inputs, samples=20, seed=3, mode="open_loop", histories=True)
+    settings = run_settings(inputs, samples=20, seed=3, procedure="open_loop", histories=True)
     flyer = prepare_job(inputs, settings, tmp_path).flyer
     payload, digest = payload_of(flyer)
     chunks = split(20, 10)

@@ -54,7 +54,7 @@ def test_dispersions_guided_mode_flies_every_sample_to_the_target(tmp_path: Path
                                 str(out))
     assert result.returncode == 0, result.stderr
     report = yaml.safe_load((out / "report.json").read_text())
-    assert report["mode"] == "guided"
+    assert report["procedure"] == "guided"
     assert report["samples"]["by_status"] == {"inserted": 6}
     assert report["success_probability"]["successes"] == 6
     assert set(report["guided_misses"].values()) == {0}

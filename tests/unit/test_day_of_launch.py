@@ -43,6 +43,7 @@ from launchtool.simulation.records import wind_record
 from launchtool.simulation.run import fly
 from launchtool.simulation.targets import trajectory_residuals
 from tests.conftest import MISSIONS, WINDS
+from tests.day_of_launch_support import early_peak_q_alpha, low_level_scaled, q_alpha_threshold
 
 GUIDED = MISSIONS / "heavy_185km_guided.yaml"
 Q_ALPHA_LIMIT = 1745.0  # the sample mission's placard, Pa rad
@@ -66,15 +67,6 @@ def with_placards(loaded: LoadedMission, **limits: float) -> LoadedMission:
     mission = loaded.mission
     placards = mission.placards.model_copy(update=limits)
     return replace(loaded, mission=mission.model_copy(update={"placards": placards}))
-
-
-def low_level_scaled(profile: WindProfile, k: float, top_m: float = 3000.0) -> WindProfile:
-    """``profile`` with its wind multiplied by ``k`` at the ground, the factor falling
-    linearly to 1 at ``top_m``: the layer the pitch-over flies through (0-2 km, 10-25 s).
-    Above it the first stage flies at zero angle of attack, where no wind makes q-alpha."""
-    factor = 1.0 + (k - 1.0) * np.clip(1.0 - profile.altitude_m / top_m, 0.0, 1.0)
-    return WindProfile(f"{profile.source} x{k:g} low", profile.altitude_m,
-                       profile.north_mps * factor, profile.east_mps * factor)
 
 
 # -- the filter --------------------------------------------------------------------------------
@@ -226,19 +218,6 @@ def test_calm_air_is_a_max_q_no_go_for_the_sample_mission(plan: LoadedMission) -
         assert "max_dynamic_pressure_Pa" in result.detail
 
 
-def early_peak_q_alpha(designer: DayOfLaunchDesigner, wind: WindProfile, x: np.ndarray
-                       ) -> float:
-    """The peak q-alpha before srm_late_burn starts (90 s), flown with the first-stage
-    values ``x`` (the designer's compiled plan, not its NLP): the pitch-over's, which only
-    the pitch-over rate steers."""
-    problem, info = designer.problem, designer.info
-    case = apply(problem._replace(wind=wind_record(wind)), info,
-                 [b.binding for b in designer.bindings], x)
-    history = fly(case, info).history
-    start = info.mission.phases[4].end.time_s  # load_relief ends where srm_late_burn starts
-    return float(np.max(history["q_alpha"][history["time"] < start]))
-
-
 def test_winds_scaled_beyond_the_q_alpha_threshold_are_no_go_days(
         plan: LoadedMission, design_wind: WindProfile) -> None:
     """The design wind with its lowest 3 km scaled by k. The threshold k* is found apart,
@@ -259,12 +238,8 @@ def test_winds_scaled_beyond_the_q_alpha_threshold_are_no_go_days(
         return early_peak_q_alpha(designer, low_level_scaled(design_wind, k),
                                   np.array([2.0, *rest]))
 
-    low, high = 1.0, 4.0
-    assert best(low) < limit < best(high)
-    for _ in range(30):
-        middle = 0.5 * (low + high)
-        low, high = (low, middle) if best(middle) > limit else (middle, high)
-    threshold = 0.5 * (low + high)
+    assert best(1.0) < limit < best(4.0)
+    threshold = q_alpha_threshold(designer, design_wind, rest, limit)
     assert 2.0 < threshold < 2.5  # where it came out (2.2223): the set below straddles it
 
     scales = [1.0, 1.5, 2.0, threshold - 0.02, threshold + 0.02, 2.5, 3.0, 4.0]
