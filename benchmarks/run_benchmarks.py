@@ -42,6 +42,7 @@ TARGETS = {
     "guided_margin_to_open_loop_optimum_kg": "within max(20 kg, 0.3 %)",
     "dispersions_guided_target_met_fraction": ">= 0.99 of samples with propellant left",
     "dispersions_guided_vs_retarget_mean_margin_pct": "within +-0.5 %",
+    "dispersions_flight_day_samples_per_s": ">= 10 (2 workers; issue 20)",
     "dispersions_dask_overhead_pct": "<= 10 (a running 2-worker cluster against --workers 2)",
     "dispersions_dask_local2_overhead_pct": "(no target: local:2 starts its cluster in the run)",
     "dispersions_dask_scheduling_overhead_pct": "< 5 (of the workers' compute)",
@@ -234,16 +235,16 @@ def bench_dispersions(figures: dict[str, float], full: bool) -> None:
         plan_dir = Path(tmp)
         subprocess.run(cli("dispersions", str(HEAVY), "--samples", "4", "--workers", "1",
                            "--out", str(plan_dir)), check=True, capture_output=True)
-        report = _dispersions(plan_dir, "--samples", "2000", "--mode", "open_loop")
+        report = _dispersions(plan_dir, "--samples", "2000", "--procedure", "open_loop")
         figures["dispersions_open_loop_samples_per_s"] = report["samples_per_s"]
         samples = "2000" if full else "200"
         start = time.perf_counter()
-        report = _dispersions(plan_dir, "--samples", samples, "--mode", "retarget",
+        report = _dispersions(plan_dir, "--samples", samples, "--procedure", "retarget",
                               out=plan_dir / "retarget")
         if full:
             figures["dispersions_retarget_2000_wall_s"] = time.perf_counter() - start
         figures["dispersions_retarget_samples_per_s"] = report["samples_per_s"]
-        report = _dispersions(plan_dir, "--samples", samples, "--mode", "guided",
+        report = _dispersions(plan_dir, "--samples", samples, "--procedure", "guided",
                               out=plan_dir / "guided")
         figures["dispersions_guided_samples_per_s"] = report["samples_per_s"]
         guided = _samples(plan_dir / "guided" / "dispersions.h5")
@@ -260,6 +261,10 @@ def bench_dispersions(figures: dict[str, float], full: bool) -> None:
         figures["dispersions_retarget_mean_margin_kg"] = mean_retarget
         figures["dispersions_guided_vs_retarget_mean_margin_pct"] = (
             100.0 * (mean_guided - mean_retarget) / mean_retarget)
+        # The flight day: a design (~60 trajectories) and two guided flights a sample.
+        report = _dispersions(plan_dir, "--samples", "400" if full else "100", "--procedure",
+                              "flight_day", out=plan_dir / "flight_day")
+        figures["dispersions_flight_day_samples_per_s"] = report["samples_per_s"]
         bench_dispersions_dask(figures, plan_dir, full)
 
 
@@ -273,7 +278,7 @@ def bench_dispersions_dask(figures: dict[str, float], plan_dir: Path, full: bool
     rate, peak memory of every process, file size); the size --histories adds per sample."""
     from distributed import Client, LocalCluster, get_task_stream
 
-    open_loop = ("--samples", "2000", "--mode", "open_loop")
+    open_loop = ("--samples", "2000", "--procedure", "open_loop")
     rates: dict[str, list[float]] = {"pool": [], "dask": [], "local": []}
     idle = []
     for _ in range(DASK_RUNS):
@@ -294,7 +299,7 @@ def bench_dispersions_dask(figures: dict[str, float], plan_dir: Path, full: bool
     figures["dispersions_dask_local2_overhead_pct"] = 100.0 * (rate["pool"] / rate["local"]
                                                                - 1.0)
     figures["dispersions_dask_scheduling_overhead_pct"] = statistics.median(idle)
-    histories = ("--samples", "10000" if full else "2000", "--mode", "open_loop")
+    histories = ("--samples", "10000" if full else "2000", "--procedure", "open_loop")
     sizes = []
     for extra in ((), ("--histories",)):
         out = plan_dir / f"histories{len(extra)}"
@@ -304,7 +309,7 @@ def bench_dispersions_dask(figures: dict[str, float], plan_dir: Path, full: bool
     if not full:
         return
     out = plan_dir / "dask_100k"
-    wall, peak = _watched(_dispersions_command(plan_dir, out, "--samples", "100000", "--mode",
+    wall, peak = _watched(_dispersions_command(plan_dir, out, "--samples", "100000", "--procedure",
                                                "open_loop", "--scheduler", "local:2"))
     report = json.loads((out / "report.json").read_text())
     size = (out / "dispersions.h5").stat().st_size

@@ -65,7 +65,7 @@ from launchtool.outputs.reports import fmt, markdown_table
 from launchtool.simulation.bindings import WIND_KINDS, apply
 from launchtool.simulation.problem import Problem
 from launchtool.simulation.records import record_wind, wind_record
-from launchtool.simulation.results import Placards, Status
+from launchtool.simulation.results import STATUS_NAMES, Placards, Status
 from launchtool.simulation.run import Trajectory, fly
 
 #: What extends sample i's spawn key for its wind change until launch (its unit-cube draws
@@ -218,6 +218,11 @@ class FlightDay(Procedure):
         return fly(case, self.info, record=True, model=self.model)
 
     # -- the report -------------------------------------------------------------------------
+    def column_attributes(self) -> dict[str, dict[str, Any]]:
+        """The names of the codes in ``no_go_reason`` and ``plan_status``."""
+        return {"no_go_reason": {"reasons": [str(reason) for reason in NO_GO_REASONS]},
+                "plan_status": {"status_names": list(STATUS_NAMES)}}
+
     def report_blocks(self, table: Table) -> dict[str, Any]:
         """Launch availability, the paired gain over the seasonal plan, and the settings."""
         return {"availability": availability(table, self.confidence),

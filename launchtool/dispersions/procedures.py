@@ -143,6 +143,11 @@ class Procedure(ABC):
         ``None`` for the undispersed vehicle; ``index``, its number in the set (what a
         draw of its own, beside the unit cube's, is seeded by)."""
 
+    def column_attributes(self) -> dict[str, dict[str, Any]]:
+        """HDF5 attributes of its own columns beside their units (a code's names), by
+        column; none by default."""
+        return {}
+
     def report_blocks(self, table: Table) -> dict[str, Any]:
         """Its own blocks of report.json (computed from the table), none by default."""
         return {}

@@ -243,7 +243,18 @@ def terminal_summary(document: dict[str, Any], out_dir: Path) -> TerminalSummary
     success_text = (f"success probability {success['estimate']:.4f} (lower bound "
                     f"{success['lower_bound']:.4f} at {success['confidence']:.0%})")
     gaussian = f"3-sigma Gaussian {_kg(fpr['gaussian_fpr_kg'])} kg"
-    lines = [counts,
+    launched = []
+    if "availability" in document:  # a flight day: the figures below are over go days
+        block = document["availability"]
+        numerical = (f"; {block['not_converged']} designs not converged (numerical)"
+                     if block["not_converged"] else "")
+        reasons = ", ".join(f"{k} {v}" for k, v in block["no_go_reasons"].items()) or "none"
+        launched = [f"launch availability {block['go']} of {block['samples']} "
+                    f"({100 * (block['estimate'] or 0.0):.1f} %, bounds "
+                    f"{100 * block['lower_bound']:.1f}-{100 * block['upper_bound']:.1f} % at "
+                    f"{block['confidence']:.0%}); no-go: {reasons}{numerical}; the margin, "
+                    f"reserve and success below are over the go days"]
+    lines = [counts, *launched,
              f"propellant margin: nominal {_kg(document['nominal_propellant_margin_kg'])} kg, "
              f"mean {_kg(margin['mean'])} kg, std {_kg(margin['std'])} kg, "
              f"min {_kg(margin['min'])} kg",

@@ -94,6 +94,8 @@ def write_samples_h5(path: Path, run: DispersionRun, q_alpha: TimeMajorCopy) -> 
             dataset = samples.create_dataset(name, data=table[name])
             dataset.attrs["units"] = unit
         samples["status"].attrs["status_names"] = [str(status) for status in STATUSES]
+        for column, attributes in run.procedure.column_attributes().items():
+            samples[column].attrs.update(attributes)
         for item in inputs:
             samples[item.column].attrs["target"] = item.binding.path
             if item.labels:

@@ -49,7 +49,7 @@ def test_version() -> None:
 
 @pytest.mark.parametrize(("command", "choices"), [
     ("simulate", "3dof|enhanced|6dof"), ("optimize", "3dof|enhanced"),
-    ("compare", ""), ("dispersions", "open_loop|retarget|guided"), ("validate", "")])
+    ("compare", ""), ("dispersions", "flight_day|guided|retarget|open_loop"), ("validate", "")])
 def test_short_help_names_the_choices(command: str, choices: str) -> None:
     result = run_cli_in_process(command, "-h")
     assert result.returncode == 0, result.stderr

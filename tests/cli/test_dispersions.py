@@ -110,10 +110,10 @@ def test_time_major_copy_reads_back_every_block(tmp_path: Path, monkeypatch) -> 
 # -- the sample mission -----------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def sample_run(tmp_path_factory: pytest.TempPathFactory):
-    """The done-when run: 200 retarget samples, seed 7, plan optimised first."""
+    """200 retarget samples, seed 7, plan optimised first."""
     out = tmp_path_factory.mktemp("dispersions")
-    result = run_cli("dispersions", str(HEAVY), "--samples", "200", "--seed", "7", "--out",
-                     str(out))
+    result = run_cli("dispersions", str(HEAVY), "--samples", "200", "--seed", "7",
+                     "--procedure", "retarget", "--out", str(out))
     return result, out
 
 
@@ -196,8 +196,8 @@ def test_serial_and_two_workers_give_identical_rows(sample_run, tmp_path: Path) 
     # --only re-flies one sample alone to the same bits, and writes its history.
     out = tmp_path / "1"
     result = run_cli("dispersions", str(HEAVY), "--samples", "30", "--seed", "3",
-                     "--steering", str(_steering(sample_run)), "--only", "17", "--out",
-                     str(out))
+                     "--procedure", "retarget", "--steering", str(_steering(sample_run)),
+                     "--only", "17", "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert (out / "sample_17.h5").is_file()
     line = [s for s in result.stdout.splitlines() if s.strip().startswith("max_q_alpha")][0]
@@ -258,6 +258,7 @@ def test_wind_choice_reaches_the_flight(sample_run, tmp_path: Path) -> None:
     block = yaml.safe_load(HEAVY.read_text(encoding="utf-8"))["dispersions"]
     block["wind"] = {"choose_from": str(WINDS / "cape_winter_set")}
     block["plan_wind"] = {**block["plan_wind"], "model": str(CAPE_MODEL)}
+    block.pop("flight_day")
     dispersions = tmp_path / "set.yaml"
     dispersions.write_text(yaml.safe_dump({"dispersions": block}), encoding="utf-8")
     inputs = load_inputs(HEAVY, _steering(sample_run), dispersions)
@@ -380,15 +381,18 @@ def test_a_run_reads_each_input_file_once(sample_run, tmp_path: Path) -> None:
     block = yaml.safe_load(HEAVY.read_text(encoding="utf-8"))["dispersions"]
     block["wind"] = {"choose_from": str(WINDS / "cape_winter_set")}
     block["plan_wind"] = str(WINDS / "cape_winter_mean.csv")
+    change = HEAVY.parent / block["flight_day"]["change_model"]
+    block["flight_day"] = {**block["flight_day"], "change_model": str(change), "month": 1}
     dispersions = tmp_path / "set.yaml"  # the mission's set, in a file of its own
     dispersions.write_text(yaml.safe_dump({"dispersions": block}), encoding="utf-8")
     steering = _steering(sample_run)  # in its run folder: its bytes are checked there
     loaded = load_mission(HEAVY)
     assert loaded.wind_path is not None
     inputs = {HEAVY, loaded.vehicle_path, loaded.wind_path, dispersions, steering,
-              WINDS / "cape_winter_mean.csv", *(WINDS / "cape_winter_set").glob("*.csv")}
+              WINDS / "cape_winter_mean.csv", *(WINDS / "cape_winter_set").glob("*.csv"),
+              change}
     inputs = {os.path.realpath(path) for path in inputs}
-    assert len(inputs) == 22
+    assert len(inputs) == 23
     result, opened = files_opened(lambda: run_cli_in_process(
         "dispersions", str(HEAVY), "--dispersions", str(dispersions), "--steering",
         str(steering), "--samples", "20", "--mode", "open_loop", "--workers", "1", "--out",
@@ -430,8 +434,8 @@ def test_a_procedure_is_one_class(sample_run, tmp_path: Path, monkeypatch) -> No
         success = SuccessRule("inserted, whatever is left", requires_target=False)
         columns = {"q_alpha_share": "1"}
 
-        def fly(self, values):
-            flown = super().fly(values)
+        def fly(self, values, index=None):
+            flown = super().fly(values, index)
             share = (flown.result.placards.max_q_alpha_Pa_rad
                      / self.info.mission.placards.max_q_alpha_Pa_rad)
             return SampleFlight(LoadsResult(**vars(flown.result), q_alpha_share=share),
@@ -470,8 +474,8 @@ def test_only_reuses_the_finished_plan(sample_run) -> None:
     """--only in a finished run's folder flies its plan again (read from plan/, not
     optimised anew) and gives that run's row to the bit."""
     _, out = sample_run
-    result = run_cli("dispersions", str(HEAVY), "--samples", "200", "--seed", "7", "--only",
-                     "5", "--out", str(out))
+    result = run_cli("dispersions", str(HEAVY), "--samples", "200", "--seed", "7",
+                     "--procedure", "retarget", "--only", "5", "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert "optimising" not in result.stderr
     expected = _rows(out / "dispersions.h5")

@@ -45,6 +45,7 @@ def test_dispersions_guided_mode_flies_every_sample_to_the_target(tmp_path: Path
     of them: docs/guidance.md 7, the misses explained as depleted.)"""
     block = yaml.safe_load(HEAVY.read_text())["dispersions"]
     block.pop("wind")
+    block.pop("flight_day")
     block["plan_wind"]["model"] = str(HEAVY.parent / block["plan_wind"]["model"])
     dispersions = tmp_path / "vehicle_only.yaml"
     dispersions.write_text(yaml.safe_dump({"dispersions": block}))
