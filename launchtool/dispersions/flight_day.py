@@ -51,7 +51,7 @@ from launchtool.dispersions.statistics import (
     clopper_pearson_upper,
     margin_summary,
 )
-from launchtool.errors import ResultError
+from launchtool.errors import InputError, ResultError
 from launchtool.optimize.day_of_launch import (
     DayDesign,
     DayOfLaunchDesigner,
@@ -134,7 +134,15 @@ class FlightDay(Procedure):
         self.seed = seed
         self.confidence = inputs.dispersion.confidence  # of the availability's bounds
         self.settings = DesignSettings.of(block)
-        self.designer = DayOfLaunchDesigner(plan, self.settings)
+        try:
+            self.designer = DayOfLaunchDesigner(plan, self.settings)
+        except InputError as error:
+            if block is None or block.variables is None or (
+                    error.field_path != "optimization.variables"):
+                raise
+            # The names are the set's: say so at its field.
+            raise InputError(str(inputs.source), f"{inputs.prefix}flight_day.variables",
+                             error.problem) from None
         # The design's variables, bound to the problem the launched flight flies (this
         # procedure's model: the design is made in the 3DOF).
         names = {b.variable.name for b in self.designer.bindings}

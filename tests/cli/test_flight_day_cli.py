@@ -26,7 +26,7 @@ from launchtool.dispersions.flight_day import NO_GO_REASONS
 from launchtool.dispersions.inputs import load_inputs
 from launchtool.dispersions.statistics import exceedance, flight_performance_reserve
 from launchtool.simulation.results import Status
-from tests.conftest import AWAIT_S, MISSIONS, REPO, await_true, run_cli
+from tests.conftest import AWAIT_S, MISSIONS, REPO, WINDS, await_true, run_cli, run_cli_in_process
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 SAMPLES = 16  # 4 chunks of 4
@@ -157,3 +157,27 @@ def test_resume_after_kill_gives_the_uninterrupted_rows(plan: Path, one_worker,
     expected, got = _rows(reference / "dispersions.h5"), _rows(out / "dispersions.h5")
     for name in expected:
         assert np.array_equal(expected[name], got[name], equal_nan=True), name
+
+
+@pytest.mark.parametrize(("block", "field", "words"), [
+    ({"variables": ["core2_pitch_rate"]}, "flight_day.variables", "steers the upper stage"),
+    ({"variables": ["no_such_rate"]}, "flight_day.variables", "not a variable"),
+    ({"lead_time_h": 4.0}, "flight_day", "a lead time needs a wind-change model"),
+    ({"lead_time_h": 4.0, "change_model": "missing.h5"}, "flight_day.change_model",
+     "not found"),
+    ({"lead_time_h": 4.0, "change_model": str(WINDS / "calm.csv"), "month": 1},
+     "flight_day.change_model", "not an HDF5 file"),
+])
+def test_a_bad_flight_day_block_is_one_line_and_writes_nothing(
+        tmp_path: Path, block: dict, field: str, words: str) -> None:
+    path = tmp_path / "set.yaml"
+    path.write_text(f"wind: {{choose_from: {WINDS / 'cape_winter_set'}}}\n"
+                    f"flight_day: {json.dumps(block)}\n")
+    out = tmp_path / "out"
+    result = run_cli_in_process("dispersions", str(HEAVY), "--dispersions", str(path),
+                                "--samples", "4", "--out", str(out))
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {path}: {field}"), lines
+    assert words in lines[0]
+    assert not out.exists()

@@ -256,8 +256,10 @@ def test_variables_that_are_not_the_first_stages_are_input_errors(tmp_path: Path
             "wind": {"choose_from": str(WINDS / "cape_winter_set")},
             "flight_day": {"variables": [name]}}))
         inputs = load_inputs(HEAVY, None, path)
-        with pytest.raises(InputError, match=words):
+        with pytest.raises(InputError, match=words) as raised:
             FlightDay(inputs.planning, "3dof", inputs, 0)
+        assert raised.value.file == str(path)
+        assert raised.value.field_path == "flight_day.variables"
 
 
 def test_a_lead_time_past_the_change_models_lags_is_an_input_error(tmp_path: Path) -> None:
