@@ -135,6 +135,9 @@ OPTIMISABLE_MODELS = ("3dof", "enhanced")
 SIMULATION_MODELS = ("3dof", "enhanced", "6dof")
 
 
+_HELD_LOCKS: list[Any] = []  # the running command's output-folder lock (_hold)
+
+
 def command(function: Callable[..., None], group: typer.Typer | None = None,
             name: str | None = None) -> Callable[..., None]:
     """Register ``function`` as a command of the app (or of its sub-command ``group``, as
@@ -150,6 +153,8 @@ def command(function: Callable[..., None], group: typer.Typer | None = None,
         try:
             function(*args, **kwargs)
         finally:
+            while _HELD_LOCKS:  # the command's output-folder lock (_hold)
+                _HELD_LOCKS.pop().__exit__(None, None, None)
             terminal.end()
 
     signature = inspect.signature(function, eval_str=True)
@@ -282,6 +287,7 @@ def optimize(
     name = loaded.mission.name
     out_dir = out or default_output(name, "optimize")
     inputs = mission_inputs(loaded)
+    _hold(out_dir, "optimize")
     check_output_folder(out_dir, run_files("optimize", model=model), inputs, force)
     terminal.progress(f"optimising {name} ({model}): {ITERATION_COLUMNS}")
     with FolderRun(out_dir, "optimize", inputs, {"model": model, "starts": starts}):
@@ -348,6 +354,7 @@ def compare(
     loaded = load_mission(mission, steering, models=read_model_profile)
     out_dir = out or default_output(loaded.mission.name, "compare")
     inputs = mission_inputs(loaded, steering)
+    _hold(out_dir, "compare")
     check_output_folder(out_dir, run_files("compare", steering_given=steering is not None),
                         inputs, force)
     if steering is not None:
@@ -394,6 +401,18 @@ def compare(
     if document["claim_met"] is None:
         terminal.error(document["claim_reason"], red=True)
         raise typer.Exit(ExitStatus.NO_RESULT)
+
+
+def _hold(folder: Path, command: str) -> None:
+    """Take the lock of the command's output folder until the command ends (``command``
+    releases it), before the folder's previous state is read: one writer per folder
+    (outputs/folder_lock.py). The library's FolderRun takes it again around the writes
+    (re-entrant)."""
+    from launchtool.outputs.folder_lock import folder_lock
+
+    lock = folder_lock(folder, command, notice=terminal.progress)
+    lock.__enter__()
+    _HELD_LOCKS.append(lock)
 
 
 @command
@@ -454,6 +473,7 @@ def dispersions(
                             procedure=procedure, sampling=sampling, histories=histories)
     out_dir = out or default_output(inputs.loaded.mission.name, "dispersions")
     roles = inputs.roles()
+    _hold(out_dir, "dispersions")
     check_output_folder(out_dir, run_files("dispersions", steering_given=steering is not None,
                                            only=only),
                         roles, force, SCRATCH_FOLDERS["dispersions"])
@@ -700,6 +720,7 @@ def winds_import(
     from launchtool.winds.run import import_soundings
 
     selection = _selection(_month_list(month, False)[0], hours, years)
+    _hold(out, "winds import")
     outcome = import_soundings(soundings, selection, _limits(top_m, max_gap_m), out)
     station = ", ".join(outcome.archive.stations) or "?"
     line = (f"{len(outcome.written)} profiles of {station} ({selection.describe()}) written "
@@ -825,6 +846,7 @@ def winds_sample(
     from launchtool.winds.run import sample_model
 
     _check_seed(seed)
+    _hold(out, "winds sample")
     drawn, written = sample_model(model, _one_month(month), count, seed, out)
     terminal.result(f"{len(written)} profiles (samples 0-{count - 1} of seed {seed} of the "
                     f"{drawn.provenance.get('month_name', '')} model {model.name}) written to "

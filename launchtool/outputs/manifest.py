@@ -25,6 +25,7 @@ from typing import Any
 from launchtool import __version__
 from launchtool.errors import InputError
 from launchtool.outputs.atomic import OutputError, reason, watching, write_text_atomic
+from launchtool.outputs.folder_lock import folder_lock
 from launchtool.outputs.safety import (
     MANIFEST,
     NESTED_RUN_FOLDERS,
@@ -96,12 +97,18 @@ class FolderRun:
         return relative.as_posix()
 
     def __enter__(self) -> FolderRun:
-        probe_folder(self.folder)
-        for sub in (".", *NESTED_RUN_FOLDERS):
-            remove_stale_temporaries(self.folder / sub)
-        if not self.input_hash:
-            self.input_hash = input_digest(self.inputs, self.settings)
-        self._stack.enter_context(watching(self))
+        # One writer per folder: before anything of the folder is read or removed.
+        self._stack.enter_context(folder_lock(self.folder, self.command))
+        try:
+            probe_folder(self.folder)
+            for sub in (".", *NESTED_RUN_FOLDERS):
+                remove_stale_temporaries(self.folder / sub)
+            if not self.input_hash:
+                self.input_hash = input_digest(self.inputs, self.settings)
+            self._stack.enter_context(watching(self))
+        except BaseException:
+            self._stack.close()  # __exit__ is not called: release the lock here
+            raise
         return self
 
     def before_write(self, final: Path) -> None:

@@ -1,0 +1,110 @@
+"""One writer per output folder (outputs/folder_lock.py): a second run into a folder a run
+is writing is refused at once, whatever its command, with the holder's pid and command
+line, exit 2, and writes nothing; a lock left by a killed run is taken over, and the run
+says so; a run that ended releases it.
+
+The first run is held at a known point: a resume whose next chunk's temporary file is a
+FIFO waits there, holding its lock, until it is killed (as in test_dispersions.py).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from launchtool.dispersions.inputs import load_inputs
+from launchtool.outputs.folder_lock import folder_lock, lock_path
+from tests.conftest import AWAIT_S, MISSIONS, REPO, await_true, run_cli
+
+HEAVY = MISSIONS / "heavy_185km.yaml"
+
+
+@pytest.fixture(scope="module")
+def plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from launchtool.optimize.run import run_optimize
+
+    folder = tmp_path_factory.mktemp("plan")
+    outcome = run_optimize(load_inputs(HEAVY, None, None).planning, folder / "optimize",
+                           starts=1)
+    steering = folder / "plan.yaml"
+    shutil.copy(outcome.steering_path, steering)
+    return steering
+
+
+def _arguments(plan: Path, out: Path, seed: int = 5) -> list[str]:
+    return [str(HEAVY), "--samples", "200", "--seed", str(seed), "--procedure", "open_loop",
+            "--steering", str(plan), "--workers", "1", "--out", str(out)]
+
+
+@pytest.fixture
+def held(plan: Path, tmp_path: Path):
+    """A dispersions run into tmp_path/out, waiting on its second chunk: (process, out)."""
+    reference = tmp_path / "reference"
+    result = run_cli("dispersions", *_arguments(plan, reference))
+    assert result.returncode == 0, result.stderr
+    out = tmp_path / "out"
+    chunks = out / ".chunks"
+    chunks.mkdir(parents=True)
+    digest = json.loads((reference / "report.json").read_text())["input_hash"]
+    (chunks / "manifest.json").write_text(json.dumps({"input_hash": digest}) + "\n")
+    os.mkfifo(chunks / "chunk_000001.tmp")
+    process = subprocess.Popen([sys.executable, "-m", "launchtool.cli", "dispersions",
+                                *_arguments(plan, out), "--resume"], cwd=REPO,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    await_true((chunks / "chunk_000000.npz").exists, "the first chunk", process)
+    yield process, out
+    if process.poll() is None:
+        process.kill()
+    process.communicate(timeout=AWAIT_S)
+
+
+@pytest.mark.slow
+def test_a_second_run_into_a_running_folder_is_refused(held, plan: Path) -> None:
+    process, out = held
+    before = sorted(p.name for p in (out / ".chunks").iterdir())
+    for command in (["dispersions", *_arguments(plan, out, seed=6)],
+                    ["dispersions", *_arguments(plan, out, seed=6)[:-2], "--samples", "50",
+                     "--out", str(out)],
+                    ["optimize", str(HEAVY), "--out", str(out)]):
+        result = run_cli(*command)
+        assert result.returncode == 2, result.stderr
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1, lines
+        assert lines[0].startswith(f"error: --out: {out} is being written by pid "
+                                   f"{process.pid} (`launchtool dispersions "), lines[0]
+        assert "--resume" in lines[0]  # the holder's own command line
+    assert sorted(p.name for p in (out / ".chunks").iterdir()) == before
+    assert process.poll() is None  # the first run goes on
+
+
+@pytest.mark.slow
+def test_a_killed_runs_lock_is_taken_over_and_said_so(held, plan: Path) -> None:
+    process, out = held
+    os.kill(process.pid, signal.SIGKILL)
+    process.communicate(timeout=AWAIT_S)
+    (out / ".chunks" / "chunk_000001.tmp").unlink()
+    result = run_cli("dispersions", *_arguments(plan, out), "--resume")
+    assert result.returncode == 0, result.stderr
+    assert (f"took over the stale lock of {out}: pid {process.pid} (`launchtool dispersions"
+            in result.stderr)
+    assert "is no longer running" in result.stderr
+    # Released at the end: the next run takes it without a word about a stale lock.
+    again = run_cli("dispersions", *_arguments(plan, out), "--force")
+    assert again.returncode == 0, again.stderr
+    assert "stale" not in again.stderr
+
+
+def test_the_lock_is_reentrant_in_a_process_and_cleared_on_release(tmp_path: Path) -> None:
+    folder = tmp_path / "out"
+    with folder_lock(folder, "optimize"), folder_lock(folder, "optimize"):
+        record = json.loads(lock_path(folder).read_text())
+        assert record["pid"] == os.getpid() and record["command"] == "optimize"
+    assert lock_path(folder).read_text() == ""
+    assert not folder.exists()  # the lock lives outside the folder
