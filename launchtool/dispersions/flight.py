@@ -53,6 +53,22 @@ class SampleFlyer:
         self.wind_summary = wind_summary
         self.wind_columns = dict(SUMMARY_UNITS) if wind_summary is not None else {}
 
+    @property
+    def scalar_columns(self) -> int:
+        """Columns of one value per sample: index, seed, inputs, outputs, wind summary."""
+        return 2 + len(self.draws.columns) + len(self.procedure.output_units) + len(
+            self.wind_columns)
+
+    def bytes_per_sample(self) -> int:
+        """What one sample keeps, uncompressed: its scalars (8 bytes each), its q-alpha
+        envelope (8 bytes a point) and its decimated history (float32 a channel a
+        point)."""
+        from launchtool.dispersions.histories import HISTORY_CHANNELS, HISTORY_DTYPE
+
+        history = len(HISTORY_CHANNELS) * self.history_time_s.size * np.dtype(
+            HISTORY_DTYPE).itemsize
+        return 8 * (self.scalar_columns + self.envelope_time_s.size) + history
+
     def warm(self) -> SampleResult:
         """Fly the undispersed sample: its result (the nominal as the procedure measures
         it), and every compiled function the procedure uses loaded (or compiled) in this

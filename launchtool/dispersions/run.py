@@ -197,6 +197,7 @@ class DispersionJob:
     nominal_margin_kg: float  # of the undispersed sample, as the procedure measures it
     plan_source: str
     plan_wind: WindProfile  # the wind the plan was made and the nominal flown in
+    warm_s: float = 0.0  # the undispersed sample, as the procedure flies it (s)
 
     @property
     def procedure(self) -> Procedure:
@@ -222,8 +223,10 @@ def prepare_job(inputs: DispersionInputs, settings: RunSettings, out_dir: Path, 
     flyer = SampleFlyer(draws, procedure, envelope_end_s(nominal),
                         history_end_s(nominal.time_s) if settings.histories else 0.0,
                         wind_summary(procedure, nominal))
-    return DispersionJob(settings, flyer, nominal, flyer.warm().propellant_margin_kg,
-                         plan.source, plan.mission.wind)
+    start = time.perf_counter()
+    warm = flyer.warm()
+    return DispersionJob(settings, flyer, nominal, warm.propellant_margin_kg, plan.source,
+                         plan.mission.wind, time.perf_counter() - start)
 
 
 def wind_summary(procedure: Procedure, nominal: Trajectory) -> WindSummary | None:
@@ -298,6 +301,37 @@ def statistics_settings(inputs: DispersionInputs, job: DispersionJob) -> Statist
         tuple(job.flyer.wind_columns), job.procedure.launched_column)
 
 
+# The memory a run holds per scalar value of its table: the table, its launched copy and
+# the statistics' and the writer's working copies (an upper bound, measured: 3 copies).
+TABLE_COPIES = 4
+
+
+def check_resources(settings: RunSettings, out_dir: Path, flyer: SampleFlyer | None = None,
+                    inputs: DispersionInputs | None = None) -> tuple[float, float]:
+    """Refuse a run that cannot fit (outputs/resources.py); its disk and memory estimate.
+
+    With the job's ``flyer``: every sample's row as the run keeps it, twice (the committed
+    chunks, then dispersions.h5 beside them until the report is written). Before the plan
+    (``inputs``): its scalar columns alone, a lower bound that refuses an absurd count
+    before any optimisation."""
+    from launchtool.dispersions.samples import OUTPUT_UNITS
+    from launchtool.outputs.resources import check_fits
+
+    n = settings.samples
+    if flyer is not None:
+        per_sample, scalars = flyer.bytes_per_sample(), flyer.scalar_columns
+    else:
+        assert inputs is not None
+        dispersion = inputs.dispersion
+        scalars = (2 + len(dispersion.entries) + (dispersion.wind is not None)
+                   + len(OUTPUT_UNITS) + len(PROCEDURES[settings.procedure].columns))
+        per_sample = 8 * scalars
+    disk = 2.0 * n * per_sample
+    memory = float(TABLE_COPIES * 8 * scalars * n)
+    check_fits(f"{n} samples", out_dir, disk, memory)
+    return disk, memory
+
+
 @one_blas_thread()  # the same numbers as the workers', on any machine
 def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Path, *,
                     workers: int | None = None, resume: bool = False, only: int | None = None,
@@ -311,6 +345,8 @@ def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Pa
     check_options(settings.procedure, settings.sampling, settings.model, scheduler, workers)
     if only is not None and not 0 <= only < settings.samples:
         raise InputError(None, "--only", f"sample {only} is not in 0..{settings.samples - 1}")
+    if only is None:
+        check_resources(settings, out_dir, inputs=inputs)
     job = prepare_job(inputs, settings, out_dir, resume=resume or only is not None, log=log)
     digest = run_hash(inputs, settings)
     statistics = statistics_settings(inputs, job)
@@ -328,17 +364,47 @@ def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Pa
     chunks = split(settings.samples, job.procedure.chunk_size)
     done = store.done()  # once: a folder listing
     todo = {k: v for k, v in chunks.items() if k not in done}
+    disk, _ = check_resources(settings, out_dir, job.flyer)
+    pool = 1 if scheduler is not None else min(workers or os.cpu_count() or 1, max(1, len(todo)))
+    if log is not None and todo:
+        _log_estimate(log, sum(len(v) for v in todo.values()), job, pool, disk,
+                      scheduler is not None)
     if scheduler is not None:
         from launchtool.dispersions.cluster import DaskExecutor  # Dask's import: not flying
 
         executor = DaskExecutor(scheduler, log)
     else:
-        executor = local_executor(min(workers or os.cpu_count() or 1, max(1, len(todo))))
+        executor = local_executor(pool)
     start = time.perf_counter()  # fan-out: the workers' start (or set-up) is counted
     flown = _fly_chunks(job.flyer, executor, store, chunks, todo, out_dir, progress)
     flown_s = time.perf_counter() - start
     return DispersionRun(job, statistics, store.scalars(), digest,
                          time.perf_counter() - begin, flown_s, flown, store=store)
+
+
+LONG_RUN_S = 60.0  # a run estimated longer than this says its estimate before it flies
+
+
+def _log_estimate(log: Callable[[str], None], samples: int, job: DispersionJob, pool: int,
+                  disk_bytes: float, cluster: bool) -> None:
+    """The run's estimate, when it is long: the undispersed sample's time (this process,
+    compiled) times the samples, over the workers."""
+    from launchtool.outputs.resources import human_bytes
+
+    seconds = samples * job.warm_s / (1 if cluster else pool)
+    if seconds < LONG_RUN_S:
+        return
+    where = "on the cluster's workers" if cluster else f"on {pool} worker(s)"
+    log(f"{samples} samples: about {_duration(seconds)} {where}"
+        f"{' (one worker: divide by their number)' if cluster else ''}, from the undispersed "
+        f"sample's {job.warm_s:.3g} s; up to {human_bytes(disk_bytes)} of disk")
+
+
+def _duration(seconds: float) -> str:
+    for unit, size in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= 2 * size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.0f} s"
 
 
 def _fly_chunks(flyer: SampleFlyer, executor: Executor, store: ChunkStore,
