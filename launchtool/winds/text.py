@@ -3,13 +3,18 @@ first bytes, not by the name).
 
 A sounding archive is a data file, not a configuration file: it is streamed, so the 10 MB
 limit of the YAML inputs does not apply (an IGRA-2 station's period of record is hundreds
-of megabytes); what a reader keeps is bounded by what it selects.
+of megabytes); what a reader keeps is bounded by what it selects. Two limits keep a
+hostile file from exhausting the machine: a data file holds at most
+``LAUNCHTOOL_MAX_DATA_BYTES`` (2 GB by default) of text once decompressed, which also
+stops a decompression bomb, and no line is longer than :data:`MAX_LINE_BYTES` (the
+longest line of an IGRA-2 or RRA file is under 200 characters).
 """
 
 from __future__ import annotations
 
 import gzip
 import lzma
+import os
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
@@ -49,6 +54,32 @@ def _open(path: Path, kind: str) -> BinaryIO:
 
 
 BLOCK_BYTES = 1 << 22  # decompressed bytes read at a time
+MAX_LINE_BYTES = 1 << 16
+NEWLINE = b"\n"
+DEFAULT_MAX_DATA_BYTES = 2_000_000_000
+MAX_DATA_BYTES_VARIABLE = "LAUNCHTOOL_MAX_DATA_BYTES"
+
+
+def max_data_bytes() -> int:
+    """The most text a data file may hold, decompressed: ``LAUNCHTOOL_MAX_DATA_BYTES`` or
+    2 GB."""
+    raw = os.environ.get(MAX_DATA_BYTES_VARIABLE, "").strip()
+    if not raw:
+        return DEFAULT_MAX_DATA_BYTES
+    try:
+        limit = int(raw.replace("_", ""))
+    except ValueError:
+        limit = 0
+    if limit <= 0:
+        raise InputError(None, MAX_DATA_BYTES_VARIABLE,
+                         f"must be a positive whole number of bytes, got {raw!r}")
+    return limit
+
+
+def _too_much(path: Path, limit: int, compressed: bool) -> InputError:
+    what = "decompresses to" if compressed else "is"
+    return InputError(str(path), "", f"{what} more than {limit} bytes of text, the limit of a "
+                      f"data file (set {MAX_DATA_BYTES_VARIABLE} to change it)")
 
 
 def line_blocks(path: Path) -> Iterator[tuple[int, list[str]]]:
@@ -56,12 +87,19 @@ def line_blocks(path: Path) -> Iterator[tuple[int, list[str]]]:
     number of its first line, decompressing on the fly. Undecodable text and truncated or
     corrupt compressed data are InputErrors naming the line."""
     kind = compression(path)
+    limit = max_data_bytes()
+    if kind == "none" and path.stat().st_size > limit:
+        raise _too_much(path, limit, False)  # told before a byte is read
     number = 1  # of the next line
     tail = b""
+    read = 0
     try:
         with _open(path, kind) as stream:
             while True:
                 chunk = stream.read(BLOCK_BYTES)
+                read += len(chunk)
+                if read > limit:
+                    raise _too_much(path, limit, kind != "none")
                 data = tail + chunk
                 if not chunk:  # the end: the last line may lack its line end
                     if data:
@@ -69,6 +107,11 @@ def line_blocks(path: Path) -> Iterator[tuple[int, list[str]]]:
                     return
                 cut = data.rfind(b"\n") + 1
                 data, tail = data[:cut], data[cut:]
+                if len(tail) > MAX_LINE_BYTES:
+                    line = number + data.count(NEWLINE)
+                    raise InputError(str(path), f"line {line}",
+                                     f"longer than {MAX_LINE_BYTES} bytes: not a line of a "
+                                     "text data file")
                 if not data:
                     continue
                 try:
