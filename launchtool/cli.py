@@ -949,6 +949,11 @@ def main() -> None:
     interruption.install()
     try:
         app(prog_name="launchtool")
+    except interruption.SignalStopError as stop:
+        # A signal before the command ran (while the command line is parsed): the same one
+        # line and exit status as during it.
+        terminal.error(f"interrupted ({stop})")
+        sys.exit(ExitStatus.INTERRUPTED)
     except SystemExit as done:
         if done.code == ExitStatus.WRITE_FAILED:
             # After a failed HDF5 write the library's objects can crash the interpreter's

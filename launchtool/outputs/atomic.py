@@ -117,6 +117,42 @@ def atomic_path(final: Path) -> Iterator[Path]:
         watcher.written(final)
 
 
+def write_texts_together(files: dict[Path, str]) -> None:
+    """Write several text files as one: every file is written to its temporary name first,
+    then all are renamed into place with Ctrl-C and SIGTERM held until the last rename (the
+    caller checks ``interruption.check()`` once its run is complete). An interruption or a
+    failure while they are written leaves none of them under its final name, and no
+    temporary file."""
+    import launchtool.interruption as interruption
+
+    staged: list[tuple[Path, Path]] = []
+    try:
+        for final, text in files.items():
+            refuse_non_file(final)
+            try:
+                final.parent.mkdir(parents=True, exist_ok=True)
+                temporary = temporary_path(final)
+                staged.append((temporary, final))
+                temporary.write_text(text, encoding="utf-8")
+            except OSError as error:
+                raise OutputError(final, f"could not be written: {reason(error)}") from None
+        with interruption.graceful():  # the renames are not interrupted half way
+            for temporary, final in staged:
+                for watcher in list(_watchers):
+                    watcher.before_write(final)
+                refuse_non_file(final)
+                try:
+                    os.replace(temporary, final)
+                except OSError as error:
+                    raise OutputError(final, f"could not be written: {reason(error)}") from None
+                for watcher in list(_watchers):
+                    watcher.written(final)
+    finally:
+        for temporary, _ in staged:
+            with contextlib.suppress(OSError):
+                temporary.unlink(missing_ok=True)
+
+
 def write_text_atomic(final: Path, text: str) -> None:
     """Write a text file atomically."""
     with atomic_path(final) as tmp:

@@ -15,10 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
+import launchtool.interruption as interruption
 from launchtool import __version__
 from launchtool.config.wind import CSV_COLUMNS
 from launchtool.errors import InputError
-from launchtool.outputs.atomic import write_text_atomic
+from launchtool.outputs.atomic import write_texts_together
 from launchtool.outputs.manifest import FolderRun, sha256_file
 from launchtool.outputs.safety import check_output_folder, read_manifest
 
@@ -92,14 +93,16 @@ def write_set(folder: Path, files: dict[str, str], command: str, inputs: dict[Pa
     """Write the set's profile files (name -> text), remove the previous set's others,
     then the manifest. Returns the paths written."""
     previous = check_set_folder(folder, files, inputs)
-    written = []
-    with FolderRun(folder, command, inputs, settings):
-        for name, text in files.items():
-            write_text_atomic(folder / name, text)
-            written.append(folder / name)
+    written = [folder / name for name in files]
+    # A signal while the set is written (a second or so) waits for the set and its
+    # manifest to be complete, then stops the command (exit 130): never half a set under
+    # the final names. A failure writes none of the profiles (write_texts_together).
+    with interruption.graceful(), FolderRun(folder, command, inputs, settings):
+        write_texts_together(dict(zip(written, files.values(), strict=True)))
         for name in sorted(set(previous) - set(files)):
             path = folder / name
             if path.suffix.lower() in PROFILE_SUFFIXES and path.is_file() and not (
                     path.is_symlink()):
                 path.unlink()
+    interruption.check()
     return written
