@@ -24,6 +24,7 @@ from launchtool.config.base import MAX_PHASES, MAX_RECORD_STEPS
 from launchtool.config.loading import DEFAULT_MAX_FILE_BYTES, MAX_DEPTH
 from launchtool.errors import ExitStatus
 from launchtool.outputs.atomic import TEMPORARY
+from launchtool.winds.text import DEFAULT_MAX_DATA_BYTES, MAX_DATA_BYTES_VARIABLE, MAX_LINE_BYTES
 from tests.conftest import REPO, run_cli_in_process
 
 README = (REPO / "README.md").read_text(encoding="utf-8")
@@ -78,7 +79,18 @@ PROMISE_TESTS = {
         "tests.cli.test_strict_input::test_wrong_kind_of_file_given_on_the_command_line",
         "tests.cli.test_strict_input::test_wrong_kind_of_file_named_in_the_mission",
         "tests.cli.test_strict_input::test_a_path_in_a_dispersion_set_is_what_it_must_be",
+        "tests.cli.test_winds_hostile::test_a_file_over_the_size_limit_is_refused_before_"
+        "reading",
+        "tests.cli.test_winds_hostile::test_binary_empty_and_endless_files",
         "tests.cli.test_bad_input::test_bad_mission_field",
+    ],
+    "One writer per folder, resources checked first": [
+        "tests.cli.test_folder_lock::test_a_second_run_into_a_running_folder_is_refused",
+        "tests.cli.test_folder_lock::test_a_killed_runs_lock_is_taken_over_and_said_so",
+        "tests.cli.test_folder_lock::test_the_lock_is_reentrant_in_a_process_and_cleared_on_"
+        "release",
+        "tests.cli.test_run_resources::test_a_sample_count_no_disk_holds_is_refused_before_work",
+        "tests.cli.test_run_resources::test_a_long_run_says_its_estimate_first",
     ],
     "Outputs never destroy anything": [
         "tests.cli.test_output_safety::test_out_never_replaces_an_input",
@@ -150,6 +162,12 @@ def test_the_stated_limits_are_the_code_s() -> None:
     assert int(depth[1]) == MAX_DEPTH
     assert int(phases[1]) == MAX_PHASES
     assert int(steps[1].replace(",", "")) == MAX_RECORD_STEPS
+    data = re.search(r"at most (\d+) GB of text once decompressed \(`(\w+)`", text)
+    line = re.search(r"no line longer than (\d+) kB", text)
+    assert data and line, text
+    assert int(data[1]) * 10**9 == DEFAULT_MAX_DATA_BYTES
+    assert data[2] == MAX_DATA_BYTES_VARIABLE
+    assert int(line[1]) * 1024 == MAX_LINE_BYTES
 
 
 # -- a command for each exit status ------------------------------------------------------------
