@@ -37,7 +37,7 @@ from launchtool.errors import InputError, ResultError
 from launchtool.outputs.atomic import reason
 
 if TYPE_CHECKING:
-    from launchtool.dispersions.flight import SampleFlyer
+    from launchtool.dispersions.worker import ChunkFlyer
 
 CONNECT_TIMEOUT_S = 20  # a scheduler that does not answer within this is not there
 _OWN_CACHE: list[Path] = []  # this worker process's numba cache folder, once chosen
@@ -146,7 +146,7 @@ class DaskExecutor:
         self.scheduler = scheduler
         self.log = log
 
-    def run(self, flyer: SampleFlyer, chunks: dict[int, np.ndarray]
+    def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
             ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
         """Yield each chunk's table as its future completes."""
         if not chunks:

@@ -6,6 +6,9 @@ complete) for the serial loop, the local process pool and the Dask cluster
 (``launchtool.dispersions.worker``) and flies the same chunks with ``fly_chunk``. The store
 writes each finished chunk to its own file (temporary name, fsync, rename), so a run killed
 at any moment loses at most the chunks in flight, and ``--resume`` flies only the rest.
+:func:`fly_and_commit` is that loop, for every command that flies chunks (``dispersions``,
+``availability``): a flyer is anything :class:`~launchtool.dispersions.worker.ChunkFlyer`
+describes.
 """
 
 from __future__ import annotations
@@ -16,31 +19,37 @@ import multiprocessing
 import os
 import shutil
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
+import launchtool.interruption as interruption
 from launchtool.config.loading import InputFiles
-from launchtool.dispersions.flight import SampleFlyer
-from launchtool.dispersions.worker import fly_pool_chunk, payload_of, start_pool_worker
+from launchtool.dispersions.worker import (
+    ChunkFlyer,
+    fly_pool_chunk,
+    payload_of,
+    start_pool_worker,
+)
 from launchtool.errors import InputError
+from launchtool.outputs.atomic import OutputError, reason
 
 
 class Executor(Protocol):
     """Flies chunks of sample indices with ``flyer`` (or a copy of it in each worker);
     yields each chunk's table as it completes."""
 
-    def run(self, flyer: SampleFlyer, chunks: dict[int, np.ndarray]
+    def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
             ) -> Iterator[tuple[int, dict[str, np.ndarray]]]: ...
 
 
 class SerialExecutor:
     """In this process, chunk after chunk."""
 
-    def run(self, flyer: SampleFlyer, chunks: dict[int, np.ndarray]
+    def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
             ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
         for k, indices in chunks.items():
             yield k, flyer.fly_chunk(indices)
@@ -55,7 +64,7 @@ class ProcessExecutor:
     def __init__(self, workers: int):
         self.workers = workers
 
-    def run(self, flyer: SampleFlyer, chunks: dict[int, np.ndarray]
+    def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
             ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
         previous = os.environ.get("NUMBA_NUM_THREADS")
         os.environ["NUMBA_NUM_THREADS"] = "1"  # read by the spawned interpreters
@@ -84,6 +93,64 @@ class ProcessExecutor:
 def local_executor(workers: int) -> Executor:
     """Serial for one worker, processes for more."""
     return SerialExecutor() if workers <= 1 else ProcessExecutor(workers)
+
+
+def check_executor(scheduler: str | None, workers: int | None) -> None:
+    """Refuse ``--scheduler`` with ``--workers``, or a malformed ``--scheduler`` (exit 2,
+    before anything is read or written)."""
+    if scheduler is None:
+        return
+    if workers is not None:
+        raise InputError(None, "--workers", "sizes the local pool; with --scheduler the "
+                         "cluster's workers fly (--scheduler local:N for N of them)")
+    from launchtool.dispersions.scheduler import check_scheduler
+
+    check_scheduler(scheduler)
+
+
+def executor_for(scheduler: str | None, workers: int | None, chunks: int,
+                 log: Callable[[str], None] | None = None) -> Executor:
+    """The Dask cluster ``scheduler`` names, else the local pool of ``workers`` processes
+    (default: every core; never more than the ``chunks`` to fly)."""
+    if scheduler is not None:
+        from launchtool.dispersions.cluster import DaskExecutor  # Dask's import: not flying
+
+        return DaskExecutor(scheduler, log)
+    return local_executor(min(workers or os.cpu_count() or 1, max(1, chunks)))
+
+
+def open_store(out_dir: Path, digest: str, resume: bool) -> ChunkStore:
+    """The run's chunk store, ``out_dir/.chunks`` (kept on resume, else emptied)."""
+    try:
+        return ChunkStore(out_dir / ".chunks", digest, resume)
+    except OSError as error:
+        raise OutputError(out_dir / ".chunks", f"could not be created: {reason(error)}") from None
+
+
+def fly_and_commit(flyer: ChunkFlyer, executor: Executor, store: ChunkStore,
+                   chunks: dict[int, np.ndarray], todo: dict[int, np.ndarray],
+                   progress: Callable[[int, int, int], None] | None = None) -> int:
+    """Fly the chunks ``todo`` (of the run's ``chunks``) and commit each as it lands; the
+    samples flown. ``progress(done, total, flown_now)`` follows the samples. Ctrl-C stops
+    between samples and keeps the committed chunks."""
+    total = sum(len(indices) for indices in chunks.values())
+    finished = total - sum(len(indices) for indices in todo.values())
+    flown = 0
+    if progress is not None:
+        progress(finished, total, 0)
+    with interruption.graceful():
+        for k, table in executor.run(flyer, todo):
+            try:
+                store.save(k, table)
+            except OSError as error:  # the chunks committed so far stay: --resume goes on
+                raise OutputError(store.folder, f"a chunk could not be written: "
+                                  f"{reason(error)}; --resume flies the rest") from None
+            finished += len(chunks[k])
+            flown += len(chunks[k])
+            if progress is not None:
+                progress(finished, total, flown)
+            interruption.check()
+    return flown
 
 
 def split(samples: int, chunk_size: int) -> dict[int, np.ndarray]:

@@ -68,6 +68,10 @@ class SampleFlyer:
         for k in range(len(indices)):
             interruption.check()  # a signal stops between samples (the chunk is dropped)
             flown.append(self._measure(self.procedure.fly(values[k]), values[k]))
+        # A signal during the last sample may have cut its re-optimisation short (the
+        # driver stops at an iteration boundary): that row is not the sample's, so the
+        # chunk is dropped too, never committed.
+        interruption.check()
         return self._table(indices, values, flown)
 
     def fly_one(self, index: int) -> tuple[Table, Trajectory]:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
@@ -21,16 +20,17 @@ from pathlib import Path
 
 import numpy as np
 
-import launchtool.interruption as interruption
 from launchtool.config.files import LoadedMission, SteeringFile, apply_steering, load_steering
 from launchtool.config.loading import InputFiles, validate_mapping
 from launchtool.config.wind import WindProfile
 from launchtool.dispersions.drawn_winds import SUMMARY_UNITS, WindSummary
 from launchtool.dispersions.executor import (
     ChunkStore,
-    Executor,
+    check_executor,
+    executor_for,
+    fly_and_commit,
     input_hash,
-    local_executor,
+    open_store,
     split,
 )
 from launchtool.dispersions.flight import SampleFlyer
@@ -41,7 +41,6 @@ from launchtool.dispersions.sampling import SAMPLINGS, SampleDraws
 from launchtool.dispersions.statistics import StatisticsSettings, Table
 from launchtool.dispersions.worker import one_blas_thread
 from launchtool.errors import InputError, ResultError
-from launchtool.outputs.atomic import OutputError, reason
 from launchtool.simulation.results import Status
 from launchtool.simulation.run import Trajectory, fly
 
@@ -73,13 +72,7 @@ def check_options(mode: str, sampling: str, model: str, scheduler: str | None = 
                          f"(available: {', '.join(SAMPLINGS)})")
     if model not in ("3dof", "enhanced"):
         raise InputError(None, "--model", f"dispersions fly 3dof or enhanced, not {model!r}")
-    if scheduler is not None:
-        if workers is not None:
-            raise InputError(None, "--workers", "sizes the local pool; with --scheduler the "
-                             "cluster's workers fly (--scheduler local:N for N of them)")
-        from launchtool.dispersions.scheduler import check_scheduler
-
-        check_scheduler(scheduler)
+    check_executor(scheduler, workers)
 
 
 def run_settings(inputs: DispersionInputs, *, samples: int | None = None,
@@ -110,19 +103,20 @@ class Plan:
     source: str
 
 
-def make_plan(inputs: DispersionInputs, settings: RunSettings, out_dir: Path,
-              procedure: type[Procedure], resume: bool, log: Callable[[str], None] | None
-              ) -> Plan:
-    """The user's steering, or the mission optimised in its planning wind (kept in
-    ``out_dir/plan/``; a resumed run reuses a finished one)."""
+def make_plan(inputs: DispersionInputs, model: str, out_dir: Path,
+              check: Callable[[LoadedMission], object], resume: bool,
+              log: Callable[[str], None] | None) -> Plan:
+    """The user's steering, or the mission optimised (in ``model``) in its planning wind
+    (kept in ``out_dir/plan/``; a resumed run reuses a finished one). ``check`` prepares
+    what flies the plan from the planning mission, so that every input is checked against
+    the compiled mission before the optimisation runs."""
     planning = inputs.planning
     if inputs.steering_path is not None:  # applied as the mission was loaded
         return Plan(planning, str(inputs.steering_path))
     if planning.mission.optimization is None:
         return Plan(planning, "the mission's own steering (it declares no optimisation "
                     "variables)")
-    # Every input checked against the compiled mission before the optimisation runs.
-    procedure(planning, settings.model, inputs, settings.seed)
+    check(planning)
     plan_dir = out_dir / "plan"
     plan = plan_dir / "optimized_steering.yaml"
     finished = _finished_plan(plan_dir) if resume else None
@@ -133,8 +127,8 @@ def make_plan(inputs: DispersionInputs, settings: RunSettings, out_dir: Path,
     from launchtool.optimize.run import run_optimize
 
     if log is not None:
-        log(f"optimising {planning.mission.name} ({settings.model}) for the nominal plan")
-    outcome = run_optimize(planning, plan_dir, model=settings.model, starts=PLAN_STARTS)
+        log(f"optimising {planning.mission.name} ({model}) for the nominal plan")
+    outcome = run_optimize(planning, plan_dir, model=model, starts=PLAN_STARTS)
     if outcome.result.interrupted:
         raise KeyboardInterrupt("the plan's optimisation was interrupted")
     # The plan's reports, converged or not: the evidence when it failed, the proof of a
@@ -195,7 +189,9 @@ def prepare_job(inputs: DispersionInputs, settings: RunSettings, out_dir: Path, 
     flown once, which loads every compiled function into this process (and the numba
     cache) before any worker starts."""
     procedure_class = PROCEDURES[settings.mode]
-    plan = make_plan(inputs, settings, out_dir, procedure_class, resume, log)
+    plan = make_plan(inputs, settings.model, out_dir,
+                     lambda planning: procedure_class(planning, settings.model, inputs,
+                                                      settings.seed), resume, log)
     procedure = procedure_class(plan.mission, settings.model, inputs, settings.seed)
     nominal = fly(procedure.problem, procedure.info, record=True, model=settings.model)
     if nominal.status != Status.INSERTED:
@@ -304,46 +300,13 @@ def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Pa
                  if column.ndim == 1}  # its arrays are in the recorded flight
         return DispersionRun(job, statistics, table, digest, time.perf_counter() - begin,
                              0.0, 1, flight)
-    try:
-        store = ChunkStore(out_dir / ".chunks", digest, resume)
-    except OSError as error:
-        raise OutputError(out_dir / ".chunks", f"could not be created: {reason(error)}") from None
-    executor: Executor
+    store = open_store(out_dir, digest, resume)
     chunks = split(settings.samples, job.procedure.chunk_size)
     done = store.done()  # once: a folder listing
     todo = {k: v for k, v in chunks.items() if k not in done}
-    if scheduler is not None:
-        from launchtool.dispersions.cluster import DaskExecutor  # Dask's import: not flying
-
-        executor = DaskExecutor(scheduler, log)
-    else:
-        executor = local_executor(min(workers or os.cpu_count() or 1, max(1, len(todo))))
+    executor = executor_for(scheduler, workers, len(todo), log)
     start = time.perf_counter()  # fan-out: the workers' start (or set-up) is counted
-    flown = _fly_chunks(job.flyer, executor, store, chunks, todo, out_dir, progress)
+    flown = fly_and_commit(job.flyer, executor, store, chunks, todo, progress)
     flown_s = time.perf_counter() - start
     return DispersionRun(job, statistics, store.scalars(), digest,
                          time.perf_counter() - begin, flown_s, flown, store=store)
-
-
-def _fly_chunks(flyer: SampleFlyer, executor: Executor, store: ChunkStore,
-                chunks: dict[int, np.ndarray], todo: dict[int, np.ndarray], out_dir: Path,
-                progress: Callable[[int, int, int], None] | None) -> int:
-    """Fly the chunks ``todo`` and commit each as it lands; the samples flown."""
-    total = sum(len(indices) for indices in chunks.values())
-    finished = total - sum(len(indices) for indices in todo.values())
-    flown = 0
-    if progress is not None:
-        progress(finished, total, 0)
-    with interruption.graceful():  # Ctrl-C: stop between samples, keep committed chunks
-        for k, table in executor.run(flyer, todo):
-            try:
-                store.save(k, table)
-            except OSError as error:  # the chunks committed so far stay: --resume goes on
-                raise OutputError(out_dir / ".chunks", f"a chunk could not be written: "
-                                  f"{reason(error)}; --resume flies the rest") from None
-            finished += len(chunks[k])
-            flown += len(chunks[k])
-            if progress is not None:
-                progress(finished, total, flown)
-            interruption.check()
-    return flown

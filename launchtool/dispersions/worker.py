@@ -1,11 +1,13 @@
 """What a worker process of any executor does first: unpickle the job's flyer, warm it.
 
-The client builds one :class:`~launchtool.dispersions.flight.SampleFlyer` from the inputs it
-read once (the draws, and the procedure with its validated models, compiled problem records
-and the wind set's profiles) and ships it pickled (:func:`payload_of`). A worker never reads
-the input files: it unpickles that payload once per process and flies the undispersed sample
-once (which loads, or compiles, every numba function the procedure uses) before its first
-chunk, whatever the number of tasks.
+The client builds one flyer (a :class:`ChunkFlyer`: a dispersion set's
+:class:`~launchtool.dispersions.flight.SampleFlyer`, or the launch availability's
+:class:`~launchtool.dispersions.availability.AvailabilityFlyer`) from the inputs it read
+once (the draws, and the procedure with its validated models, compiled problem records and
+the wind set's profiles) and ships it pickled (:func:`payload_of`). A worker never reads the
+input files: it unpickles that payload once per process and warms it (flies the undispersed
+sample once, which loads, or compiles, every numba function the procedure uses) before its
+first chunk, whatever the number of tasks.
 
 Every process that flies samples computes with one BLAS thread (:func:`one_blas_thread`):
 the retarget's NLP solves call LAPACK, whose multi-threaded kernels round differently with
@@ -25,26 +27,38 @@ import pickle
 import signal
 import threading
 from collections.abc import Iterator
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 from threadpoolctl import threadpool_limits
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from launchtool.dispersions.flight import SampleFlyer
 
-_PREPARED: dict[str, SampleFlyer] = {}  # payload digest -> this process's warm flyer
+class ChunkFlyer(Protocol):
+    """What every executor ships to its workers: picklable, warmed once per process, then
+    asked for one chunk of sample indices at a time (the same table whoever flies it)."""
+
+    def warm(self) -> object:
+        """Load (or compile) every compiled function the chunks use, in this process."""
+        ...
+
+    def fly_chunk(self, indices: np.ndarray) -> dict[str, np.ndarray]:
+        """The table (columns, one row per index, ``index`` among them) of ``indices``."""
+        ...
+
+
+_PREPARED: dict[str, ChunkFlyer] = {}  # payload digest -> this process's warm flyer
 _LOCK = threading.Lock()  # a plugin's set-up thread and a task thread may ask at once
 
 
-def payload_of(flyer: SampleFlyer) -> tuple[bytes, str]:
+def payload_of(flyer: ChunkFlyer) -> tuple[bytes, str]:
     """The flyer pickled for the workers, and the SHA-256 of those bytes (its key)."""
     payload = pickle.dumps(flyer, protocol=pickle.HIGHEST_PROTOCOL)
     return payload, hashlib.sha256(payload).hexdigest()
 
 
-def prepared(payload: bytes, digest: str) -> SampleFlyer:
+def prepared(payload: bytes, digest: str) -> ChunkFlyer:
     """This process's flyer of ``payload``: unpickled and warmed on the first call only."""
     with _LOCK:
         flyer = _PREPARED.get(digest)
@@ -74,7 +88,7 @@ def one_blas_thread() -> Iterator[None]:
 # Here, not beside the pool: a spawned process unpickles its initializer before it reads
 # the payload that follows it down the pipe, and the parent, its write blocked, spawns the
 # next worker only then; a module this light keeps the workers starting side by side.
-_POOL_FLYER: list[SampleFlyer] = []
+_POOL_FLYER: list[ChunkFlyer] = []
 
 
 def start_pool_worker(payload: bytes, digest: str) -> None:
