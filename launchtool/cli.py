@@ -487,6 +487,85 @@ def dispersions(
         terminal.detail(line)
 
 
+@command
+def availability(
+    mission: MissionArg,
+    months: Annotated[str, typer.Option(
+        metavar="A-B|M,N", help="Months drawn: 1-12, 1,7, 6-8 or a mix (default: 1-12)")
+    ] = "1-12",
+    samples: Annotated[int | None, typer.Option(
+        metavar="N", min=1, help="Measured winds drawn a month (default: 200)")] = None,
+    wind: Annotated[Path | None, typer.Option(
+        metavar="MODEL.h5", help="Monthly wind model to draw from, as `winds fit` writes it "
+        "(default: the set's wind.model)")] = None,
+    seed: Annotated[int | None, typer.Option(
+        metavar="S", min=0, help="Seed (default: the set's, else 0)")] = None,
+    steering: Annotated[Path | None, typer.Option(
+        metavar="STEERING.yaml",
+        help="The plan, the designs' warm start (default: optimise the mission first)")
+    ] = None,
+    dispersions_file: Annotated[Path | None, typer.Option(
+        "--dispersions", metavar="DISPERSIONS.yaml",
+        help="Dispersion YAML whose flight_day settings design each day (default: the "
+        "mission's dispersions block)")] = None,
+    workers: Annotated[int | None, typer.Option(
+        metavar="K", min=1, help="Worker processes (default: all cores)")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        metavar="ADDRESS|local:N", help="Design on a Dask cluster: a scheduler's address "
+        "(tcp://host:8786), or local:N for N local workers")] = None,
+    out: FolderOption = None,
+    resume: Annotated[bool, typer.Option("--resume",
+                                         help="Finish an interrupted run")] = False,
+    force: ForceOption = False,
+) -> None:
+    """Launch availability by month: the day's design in each of a month's measured winds."""
+    from launchtool.dispersions.availability import (
+        availability_hash,
+        availability_settings,
+        load_availability_inputs,
+        parse_months,
+        run_availability,
+    )
+    from launchtool.dispersions.availability_report import terminal_summary, write_availability
+    from launchtool.dispersions.executor import check_executor
+    from launchtool.outputs.manifest import FolderRun, check_steering_source
+    from launchtool.outputs.safety import SCRATCH_FOLDERS, check_output_folder, run_files
+
+    chosen = parse_months(months)
+    check_executor(scheduler, workers)
+    terminal.watch_compilation(cores=1)
+    inputs = load_availability_inputs(mission, steering, dispersions_file, wind, chosen)
+    settings = availability_settings(inputs, samples=samples, seed=seed)
+    out_dir = out or default_output(inputs.dispersion.loaded.mission.name, "availability")
+    roles = inputs.roles()
+    check_output_folder(out_dir, run_files("availability", steering_given=steering is not None),
+                        roles, force, SCRATCH_FOLDERS["availability"])
+    if steering is not None:
+        check_steering_source(steering, inputs.dispersion.files.data(steering))
+    bar = _SampleProgress()
+    try:
+        with FolderRun(out_dir, "availability", roles,
+                       input_hash=availability_hash(inputs, settings)):
+            run = run_availability(inputs, settings, out_dir, workers=workers, resume=resume,
+                                   scheduler=scheduler, progress=bar.update,
+                                   log=terminal.progress)
+            bar.stop()
+            try:
+                document = write_availability(run, out_dir)
+            except OutputError as error:
+                error.problem += "; the draws are kept: --resume writes the report"
+                raise
+    except interruption.SignalStopError as stop:
+        bar.stop()
+        terminal.error(f"interrupted ({stop}); the finished chunks are kept in "
+                       f"{out_dir / '.chunks'}: run the same command with --resume to finish")
+        raise typer.Exit(ExitStatus.INTERRUPTED) from None
+    finally:
+        bar.stop()
+    summary = terminal_summary(document, out_dir)
+    terminal.result(summary.headline, "\n".join(summary.lines))
+
+
 class _SampleProgress:
     """The samples' progress bar: done of total, samples/s of this run's flights, ETA."""
 

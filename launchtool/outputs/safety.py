@@ -43,7 +43,9 @@ _COMPARE_FILES = ("compare.h5", "compare.json", "compare.md", "pitch_attitude.pn
                   "steering_3dof.yaml", "steering_enhanced.yaml", "steering_6dof.yaml")
 _DISPERSIONS_FILES = ("dispersions.h5", "report.json", "report.md", "margin_distribution.png",
                       "q_alpha_envelope.png", "sensitivity.png", "insertion_scatter.png")
-SCRATCH_FOLDERS = {"dispersions": (".chunks",)}  # emptied by a fresh run
+_AVAILABILITY_FILES = ("availability.h5", "report.json", "report.md", "availability.png")
+# Emptied by a fresh run.
+SCRATCH_FOLDERS = {"dispersions": (".chunks",), "availability": (".chunks",)}
 
 
 def run_files(command: str, *, model: str = "3dof", steering_given: bool = False,
@@ -59,6 +61,8 @@ def run_files(command: str, *, model: str = "3dof", steering_given: bool = False
     if command == "dispersions":
         own = [f"sample_{only}.h5"] if only is not None else list(_DISPERSIONS_FILES)
         return [*own, *([] if steering_given else plan)]
+    if command == "availability":
+        return [*_AVAILABILITY_FILES, *([] if steering_given else plan)]
     raise ValueError(f"no folder outputs for {command!r}")
 
 
