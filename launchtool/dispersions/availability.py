@@ -378,6 +378,10 @@ def by_month(run: AvailabilityRun) -> list[dict[str, Any]]:
     return blocks
 
 
+def _percent(value: float) -> str:
+    return f"{100.0 * value:.1f} %"
+
+
 def _names(blocks: list[dict[str, Any]]) -> str:
     names = [block["month_name"] for block in blocks]
     return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
@@ -393,17 +397,17 @@ def seasonal_shape(blocks: list[dict[str, Any]]) -> dict[str, Any]:
     highest = [block for block in blocks if block["availability"] == high]
     unsolved = sum(block["not_converged"] for block in blocks)
     if len(blocks) == 1:
-        sentence = (f"One month drawn ({blocks[0]['month_name']}, {low:.1%}): no seasonal "
-                    "shape.")
+        sentence = (f"One month drawn ({blocks[0]['month_name']}, {_percent(low)}): no "
+                    "seasonal shape.")
     elif low == high:
-        sentence = f"Availability is the same in every month drawn ({low:.1%})."
+        sentence = f"Availability is the same in every month drawn ({_percent(low)})."
     else:
         reasons = sorted({block["main_no_go_reason"] for block in lowest
                           if block["main_no_go_reason"] is not None})
         why = (f"; main no-go reason {' and '.join(reasons)}" if reasons else "; no physical "
                "no-go, only draws that did not converge")
-        sentence = (f"Availability is lowest in {_names(lowest)} ({low:.1%}{why}) and "
-                    f"highest in {_names(highest)} ({high:.1%}).")
+        sentence = (f"Availability is lowest in {_names(lowest)} ({_percent(low)}{why}) and "
+                    f"highest in {_names(highest)} ({_percent(high)}).")
         if max(block["upper_bound"] for block in lowest) >= min(
                 block["lower_bound"] for block in highest):
             sentence += (" Their bounds overlap: at this many draws a month the samples do "
