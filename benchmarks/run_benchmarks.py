@@ -2,8 +2,10 @@
 
 ``--json PATH`` also writes the figures under the names the issue tracker uses (seconds or
 per-second, as the key says; ``_ms`` keys are milliseconds, ``_MB`` 10^6 bytes). ``--quick``
-skips the slow ones (first-run compile, compare, the 100,000-sample Dask set);
-``--dispersions`` runs only the dispersion figures, ``--winds`` only the wind model's.
+skips the slow ones (first-run compile, compare, the 100,000-sample Dask set) and draws
+20 winds a month for launch availability, not 200;
+``--dispersions`` runs only the dispersion figures (launch availability's among them),
+``--winds`` only the wind model's.
 Targets (issues 13 and 10) are printed beside each figure.
 """
 
@@ -56,6 +58,10 @@ TARGETS = {
     "winds_mixture_file_bytes": "(no target; issue 19: the Edmonton January mixture's HDF5)",
     "winds_fit_change_s": "(no target; issue 20: winds fit-change of the Edmonton file, January)",
     "winds_launch_profiles_per_s": "(no target; issue 20: measured + change over 4 h, Cape)",
+    "availability_12_months_wall_s": "<= 600 (2 workers, 200 winds a month, plan included)",
+    "availability_12_months_20_winds_wall_s": "(--quick: 20 winds a month, not the target's "
+                                              "200)",
+    "availability_designs_per_s": "(no target: 2 workers; a design is ~60 trajectories)",
 }
 DASK_RUNS = 3  # alternating pool and Dask runs of 2000 samples: the median of each
 RSS_POLL_S = 0.1
@@ -263,6 +269,28 @@ def bench_dispersions(figures: dict[str, float], full: bool) -> None:
         bench_dispersions_dask(figures, plan_dir, full)
 
 
+def bench_availability(figures: dict[str, float], full: bool) -> None:
+    """`launchtool availability` of the sample mission over the 12 months of the Cape model
+    (its dispersion set's wind.model), 2 workers, the whole command as a user runs it (the
+    plan optimised first, 4 starts), after a small run that fills the numba cache. The full
+    run draws 200 winds a month; --quick 20 (under another key)."""
+    winds = 200 if full else 20
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run(cli("availability", str(HEAVY), "--months", "1", "--samples", "2",
+                           "--workers", "1", "--out", str(Path(tmp) / "warm")), check=True,
+                       capture_output=True)
+        out = Path(tmp) / "run"
+        start = time.perf_counter()
+        subprocess.run(cli("availability", str(HEAVY), "--months", "1-12", "--samples",
+                           str(winds), "--workers", "2", "--out", str(out)), check=True,
+                       capture_output=True)
+        key = ("availability_12_months_wall_s" if full
+               else "availability_12_months_20_winds_wall_s")
+        figures[key] = time.perf_counter() - start
+        report = json.loads((out / "report.json").read_text())
+        figures["availability_designs_per_s"] = report["run"]["designs_per_s"]
+
+
 def bench_dispersions_dask(figures: dict[str, float], plan_dir: Path, full: bool) -> None:
     """The Dask path (`--scheduler`) on 2 local workers against the local pool's 2 workers
     on the same 2000 open-loop samples, counted from fan-out (the pool's processes start and
@@ -438,6 +466,7 @@ def main() -> None:
         step(figures)
     if not args.winds:
         bench_dispersions(figures, full=not args.quick)
+        bench_availability(figures, full=not args.quick)
     if not args.dispersions and not args.winds:
         ratio = figures["trajectory_enhanced_ms"] / figures["trajectory_3dof_ms"]
         figures["enhanced_to_3dof_ratio"] = ratio
