@@ -237,27 +237,38 @@ def write_availability_h5(path: Path, run: AvailabilityRun, document: dict[str, 
 
 
 def terminal_summary(document: dict[str, Any], out_dir: Path) -> TerminalSummary:
-    """A short table: each month's go count, availability and bounds, main no-go reason,
-    not_converged apart; the seasonal sentence."""
+    """A short table: each month's go count, availability and bounds, its no-go days and
+    their main reason, the draws that did not converge apart; the seasonal sentence."""
     blocks, confidence = document["by_month"], document["confidence"]
-    header = (f"{'month':<10} {'go':>9} {'availability':>12}  {f'bounds at {confidence:.0%}':<17}"
-              f" {'main no-go reason':<30} {'not conv.':>9}")
+    header = (f"{'month':<10} {'go':>9} {'availability':>12}  "
+              f"{f'bounds at {confidence:.0%}':<17} {'no-go':>5}  {'main no-go reason':<26} "
+              f"{'not converged':>13}")
     rows = []
     for block in blocks:
+        go = f"{block['go']}/{block['samples']}"
+        bounds = f"{_percent(block['lower_bound'])} - {_percent(block['upper_bound'])}"
         main = (f"{block['main_no_go_reason']} {_percent(block['main_no_go_fraction'])}"
                 if block["main_no_go_reason"] else "-")
-        bounds = f"{_percent(block['lower_bound'])} - {_percent(block['upper_bound'])}"
-        rows.append(f"{block['month_name']:<10} {block['go']:>4}/{block['samples']:<4} "
-                    f"{_percent(block['availability']):>12}  {bounds:<17} {main:<30} "
-                    f"{block['not_converged']:>9}")
-    shape = document["seasonal_shape"]["sentence"]
+        rows.append(f"{block['month_name']:<10} {go:>9} {_percent(block['availability']):>12}"
+                    f"  {bounds:<17} {block['no_go']:>5}  {main:<26} "
+                    f"{block['not_converged']:>13}")
+    shape = document["seasonal_shape"]
     run = document["run"]
     rate = run["designs_per_s"]
     timing = (f"{run['flown_draws']} designs in {run['wall_s']:.1f} s"
               + (f" ({rate:.1f} designs/s)" if rate else ""))
     lines = [f"launch availability of {document['mission']} ({document['samples_per_month']} "
              f"measured winds a month of {document['wind_model']['file']}, seed "
-             f"{document['seed']}):", header, *rows, shape, timing,
+             f"{document['seed']}):", header, *rows, shape["sentence"], timing,
              f"  report: {out_dir / 'report.md'}  draws: {out_dir / 'availability.h5'}"]
-    headline = f"launch availability of {document['mission']}: {shape} {timing}"
+
+    def months(numbers: list[int]) -> str:
+        named = [block for block in blocks if block["month"] in numbers]
+        return (f"{', '.join(block['month_name'] for block in named)} "
+                f"{_percent(named[0]['availability'])}")
+
+    headline = (f"launch availability of {document['mission']} ({len(blocks)} months x "
+                f"{document['samples_per_month']} draws): lowest {months(shape['lowest'])}, "
+                f"highest {months(shape['highest'])}; {shape['not_converged']} not "
+                f"converged; {run['wall_s']:.1f} s")
     return TerminalSummary(headline, lines)
