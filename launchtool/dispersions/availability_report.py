@@ -124,7 +124,7 @@ def report_document(run: AvailabilityRun) -> dict[str, Any]:
             {"month": int(table["month"][k]), "index": int(table["draw"][k]),
              "reason": REASONS[int(table["reason"][k])],
              **{name: finite_or_none(float(table[name][k])) for name in PEAKS},
-             "wind_tailwind_mps": float(table["wind_tailwind_mps"][k])}
+             "wind_tailwind_mps": finite_or_none(float(table["wind_tailwind_mps"][k]))}
             for k in no_go[:NO_GO_DRAWS_LISTED]],
         "run": {"wall_s": run.wall_s, "flown_draws": run.flown_draws,
                 "designs_per_s": run.flown_draws / run.flown_s if run.flown_s > 0 else None},
