@@ -195,7 +195,7 @@ class AvailabilityFlyer:
     month ``g // samples`` (month-major)."""
 
     def __init__(self, designer: DayOfLaunchDesigner, models: dict[int, WindModel],
-                 samples: int, seed: int, plan_wind: WindProfile, summary: WindSummary
+                 samples: int, seed: int, plan_wind: WindProfile, wind_summary: WindSummary
                  ) -> None:
         self.designer = designer
         self.models = models
@@ -203,7 +203,7 @@ class AvailabilityFlyer:
         self.samples = samples
         self.seed = seed
         self.plan_wind = plan_wind
-        self.summary = summary
+        self.wind_summary = wind_summary
 
     def warm(self) -> DayResult:
         """The day's design in the plan's own wind: every compiled function a design uses
@@ -233,7 +233,7 @@ class AvailabilityFlyer:
             if name not in SUMMARY_UNITS:
                 table[name] = np.array([row[name] for row in rows],
                                        dtype=np.float64 if name in _FLOAT_COLUMNS else np.int64)
-        table.update(self.summary.of_many(winds))
+        table.update(self.wind_summary.of_many(winds))
         return table
 
 

@@ -205,7 +205,7 @@ def write_availability_h5(path: Path, run: AvailabilityRun, document: dict[str, 
     """availability.h5: /draws (one row per draw, month-major, every column with units),
     /months (one row per month); attributes: mission, input hash, tool version, seed, the
     model file and the spawn key."""
-    table, summary = run.table, run.flyer.summary
+    table, summary = run.table, run.flyer.wind_summary
     wind = document["wind_model"]
     with atomic_h5(path) as h5:
         h5.attrs.update({"mission": document["mission"], "input_hash": run.input_hash,

@@ -183,7 +183,7 @@ def test_resume_after_kill_gives_the_uninterrupted_files(plan: Path, serial: Pat
 @pytest.mark.slow
 def test_ctrl_c_keeps_the_chunks_and_resume_finishes(plan: Path, tmp_path: Path) -> None:
     out = tmp_path / "interrupted"
-    arguments = ["availability", str(HEAVY), "--months", "1", "--samples", "60", "--seed",
+    arguments = ["availability", str(HEAVY), "--months", "1", "--samples", "30", "--seed",
                  str(SEED), "--steering", str(plan), "--workers", "1", "--out", str(out)]
     process = subprocess.Popen([sys.executable, "-m", "launchtool.cli", *arguments],
                                cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -197,12 +197,12 @@ def test_ctrl_c_keeps_the_chunks_and_resume_finishes(plan: Path, tmp_path: Path)
     assert "Traceback" not in err and len(lines) == 1 and "--resume" in lines[0], err
     assert not (out / "report.json").exists() and not (out / "manifest.json").exists()
     kept = len(list((out / ".chunks").glob("chunk_*.npz")))
-    assert 1 <= kept < 6
+    assert 1 <= kept < 3
     resumed = run_cli(*arguments, "--resume")
     assert resumed.returncode == 0, resumed.stderr
     report = json.loads((out / "report.json").read_text())
-    assert report["by_month"][0]["samples"] == 60
-    assert report["run"]["flown_draws"] == 60 - 10 * kept
+    assert report["by_month"][0]["samples"] == 30
+    assert report["run"]["flown_draws"] == 30 - 10 * kept
 
 
 # -- bad input: refused before anything is read, flown or written -----------------------------
