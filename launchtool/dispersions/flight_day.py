@@ -47,12 +47,12 @@ from launchtool.dispersions.samples import SampleResult, measured
 from launchtool.dispersions.statistics import (
     PLACARD_PRECISION,
     Table,
-    clopper_pearson_lower,
-    clopper_pearson_upper,
+    launch_availability,
     margin_summary,
 )
 from launchtool.errors import InputError, ResultError
 from launchtool.optimize.day_of_launch import (
+    VERDICTS,
     DayDesign,
     DayOfLaunchDesigner,
     DesignSettings,
@@ -71,8 +71,6 @@ from launchtool.simulation.run import Trajectory, fly
 #: What extends sample i's spawn key for its wind change until launch (its unit-cube draws
 #: use (i,), a model's wind draw (i, 1)).
 WIND_CHANGE_SPAWN_KEY = (2,)
-#: ``no_go_reason`` codes: the index of the reason in this tuple.
-NO_GO_REASONS: tuple[NoGoReason, ...] = tuple(NoGoReason)
 NOT_LAUNCHED = Placards(math.nan, math.nan, math.nan, math.nan)
 
 
@@ -96,7 +94,7 @@ class FlightDayResult(SampleResult):
         return {
             **super().row(),
             "go": 1.0 if self.go else 0.0,
-            "no_go_reason": math.nan if reason is None else float(NO_GO_REASONS.index(reason)),
+            "no_go_reason": float(VERDICTS.index("go" if reason is None else reason.value)),
             "design_margin_kg": self.design_margin_kg,
             "design_max_q_alpha_Pa_rad": self.design_max_q_alpha_Pa_rad,
             "design_iterations": float(self.design_iterations),
@@ -228,7 +226,7 @@ class FlightDay(Procedure):
     # -- the report -------------------------------------------------------------------------
     def column_attributes(self) -> dict[str, dict[str, Any]]:
         """The names of the codes in ``no_go_reason`` and ``plan_status``."""
-        return {"no_go_reason": {"reasons": [str(reason) for reason in NO_GO_REASONS]},
+        return {"no_go_reason": {"reason_names": list(VERDICTS)},
                 "plan_status": {"status_names": list(STATUS_NAMES)}}
 
     def report_blocks(self, table: Table) -> dict[str, Any]:
@@ -255,10 +253,10 @@ class FlightDay(Procedure):
         """Availability after the status counts; the gain over the plan as a section."""
         block = document["availability"]
         lines = [f"Launch availability: {block['go']} of {block['samples']} days go "
-                 f"({fmt(100 * (block['estimate'] or 0.0), 3)} %; "
+                 f"({fmt(100 * (block['availability'] or 0.0), 3)} %; "
                  f"{fmt(100 * block['lower_bound'], 3)} to {fmt(100 * block['upper_bound'], 3)} "
                  f"%, one-sided Clopper-Pearson bounds at C={block['confidence']:g}). "
-                 f"No-go reasons: {_reasons_text(block['no_go_reasons'])}."]
+                 f"No-go reasons: {_reasons_text(block['no_go_by_reason'])}."]
         if block["not_converged"]:
             lines.append(f"{block['not_converged']} designs did not converge (numerical: no "
                          "verdict on the day; not launched, counted against availability).")
@@ -295,25 +293,13 @@ class FlightDay(Procedure):
 
 
 def _reasons_text(counts: dict[str, int]) -> str:
-    return ", ".join(f"{name} {count}" for name, count in counts.items()) or "none"
+    return ", ".join(f"{name} {count}" for name, count in counts.items() if count) or "none"
 
 
 def availability(table: Table, confidence: float) -> dict[str, Any]:
-    """Launch availability, go / N, with its one-sided Clopper-Pearson bounds at
-    ``confidence``, and the no-go days by reason (``not_converged``, numerical, apart)."""
-    go = table["go"] == 1.0
-    n, launched = int(go.size), int(np.sum(go))
-    reasons = table["no_go_reason"]
-    counts = {str(reason): int(np.sum(reasons == code))
-              for code, reason in enumerate(NO_GO_REASONS)
-              if reason is not NoGoReason.NOT_CONVERGED and np.any(reasons == code)}
-    numerical = int(np.sum(reasons == NO_GO_REASONS.index(NoGoReason.NOT_CONVERGED)))
-    return {"samples": n, "go": launched, "estimate": launched / n if n else None,
-            "confidence": confidence,
-            "lower_bound": clopper_pearson_lower(launched, n, confidence),
-            "upper_bound": clopper_pearson_upper(launched, n, confidence),
-            "method": "Clopper-Pearson, one-sided each",
-            "no_go_reasons": counts, "not_converged": numerical}
+    """Launch availability of the set's days (``statistics.launch_availability``): go / N
+    with its bounds, the no-go days by reason, ``not_converged`` apart."""
+    return launch_availability(table["no_go_reason"], table["design_margin_kg"], confidence)
 
 
 def margin_gain(table: Table, q_alpha_limit: float | None) -> dict[str, Any]:

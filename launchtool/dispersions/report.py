@@ -248,9 +248,10 @@ def terminal_summary(document: dict[str, Any], out_dir: Path) -> TerminalSummary
         block = document["availability"]
         numerical = (f"; {block['not_converged']} designs not converged (numerical)"
                      if block["not_converged"] else "")
-        reasons = ", ".join(f"{k} {v}" for k, v in block["no_go_reasons"].items()) or "none"
+        reasons = ", ".join(f"{k} {v}" for k, v in block["no_go_by_reason"].items()
+                            if v) or "none"
         launched = [f"launch availability {block['go']} of {block['samples']} "
-                    f"({100 * (block['estimate'] or 0.0):.1f} %, bounds "
+                    f"({100 * (block['availability'] or 0.0):.1f} %, bounds "
                     f"{100 * block['lower_bound']:.1f}-{100 * block['upper_bound']:.1f} % at "
                     f"{block['confidence']:.0%}); no-go: {reasons}{numerical}; the margin, "
                     f"reserve and success below are over the go days"]

@@ -518,6 +518,44 @@ def guided_misses(table: Table) -> dict[str, int]:
             "ended_before_guidance": int(np.sum(~(inserted | depleted)))}
 
 
+# -- launch availability (the flight day's verdicts) ---------------------------------
+BOUNDS_METHOD = ("one-sided exact (Clopper-Pearson) bounds at the set's confidence: the lower "
+                 "bound on go / N counts every not_converged draw as not available (no design "
+                 "was found), the upper bound counts them as possible go days (no verdict "
+                 "was found either); with no not_converged draw they are the two bounds of "
+                 "go / N")
+
+
+def launch_availability(reasons: np.ndarray, margins_kg: np.ndarray, confidence: float
+                        ) -> dict[str, Any]:
+    """Launch availability of a set of days (their verdict codes, ``VERDICTS`` of
+    optimize/day_of_launch.py, and margins): go / N with its bounds (:data:`BOUNDS_METHOD`),
+    the no-go days by physical reason, the main one, the not_converged days apart, the go
+    days' margins."""
+    from launchtool.optimize.day_of_launch import PHYSICAL_REASONS, VERDICTS, NoGoReason
+
+    reasons = np.asarray(reasons)
+    n = int(reasons.size)
+    counts = {name: int(np.sum(reasons == code)) for code, name in enumerate(VERDICTS)}
+    go, unsolved = counts["go"], counts[NoGoReason.NOT_CONVERGED.value]
+    by_reason = {name: counts[name] for name in PHYSICAL_REASONS}
+    no_go = sum(by_reason.values())
+    main = max(by_reason, key=lambda name: by_reason[name]) if no_go else None
+    margins = np.asarray(margins_kg, dtype=float)[reasons == 0]
+    return {
+        "samples": n, "go": go, "no_go": no_go, "not_converged": unsolved,
+        "availability": go / n if n else None,
+        "lower_bound": clopper_pearson_lower(go, n, confidence) if n else None,
+        "upper_bound": clopper_pearson_upper(go + unsolved, n, confidence) if n else None,
+        "confidence": confidence, "method": BOUNDS_METHOD,
+        "no_go_by_reason": by_reason,
+        "main_no_go_reason": main,
+        "main_no_go_fraction": by_reason[main] / n if main is not None else 0.0,
+        "go_margin_kg": {"median": float(np.median(margins)), "min": float(np.min(margins))}
+        if margins.size else {"median": None, "min": None},
+    }
+
+
 # -- a per-sample time history -------------------------------------------------------------
 BAND_BLOCK_BYTES = 16 * 2**20  # of an (N, T) history held at once for the band
 BAND = ("min", "p5", "p50", "p95", "max")

@@ -90,6 +90,14 @@ class NoGoReason(StrEnum):
         return self is not NoGoReason.NOT_CONVERGED
 
 
+#: A day's verdict by its code (a table's ``reason`` column): 0 is a go day, then every
+#: NoGoReason in its order.
+VERDICTS: tuple[str, ...] = ("go", *(reason.value for reason in NoGoReason))
+#: The no-go reasons that are a verdict on the day's wind, in code order.
+PHYSICAL_REASONS: tuple[str, ...] = tuple(reason.value for reason in NoGoReason
+                                          if reason.physical)
+
+
 @dataclass(frozen=True)
 class DesignSettings:
     """How the day's steering is designed (the ``flight_day:`` block of a dispersion file).
@@ -154,6 +162,11 @@ class NoGo:
 
 
 DayResult = DayDesign | NoGo
+
+
+def verdict_code(result: DayResult) -> int:
+    """The code of a day's verdict in :data:`VERDICTS`."""
+    return 0 if isinstance(result, DayDesign) else VERDICTS.index(result.reason.value)
 
 
 def first_stage_variables(mission: Mission) -> list[str]:

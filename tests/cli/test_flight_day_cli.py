@@ -22,9 +22,9 @@ import h5py
 import numpy as np
 import pytest
 
-from launchtool.dispersions.flight_day import NO_GO_REASONS
 from launchtool.dispersions.inputs import load_inputs
 from launchtool.dispersions.statistics import exceedance, flight_performance_reserve
+from launchtool.optimize.day_of_launch import VERDICTS
 from launchtool.simulation.results import Status
 from tests.conftest import AWAIT_S, MISSIONS, REPO, WINDS, await_true, run_cli, run_cli_in_process
 
@@ -77,8 +77,7 @@ def test_the_default_is_the_flight_day_and_its_report_is_the_tables(one_worker) 
         assert h5["samples/go"].attrs["units"] == "1"
         assert h5["samples/design_margin_kg"].attrs["units"] == "kg"
         assert list(h5["samples/status"].attrs["status_names"]).count("no_go") == 1
-        assert list(h5["samples/no_go_reason"].attrs["reasons"]) == [
-            str(reason) for reason in NO_GO_REASONS]
+        assert list(h5["samples/no_go_reason"].attrs["reason_names"]) == list(VERDICTS)
     go = table["go"] == 1.0
     status = table["status"]
     # A day is go exactly when it was launched; the rest are no-go or not converged.
@@ -86,11 +85,12 @@ def test_the_default_is_the_flight_day_and_its_report_is_the_tables(one_worker) 
     assert not np.any(np.isin(status[go], [Status.NO_GO.code, Status.NOT_CONVERGED.code]))
     block = report["availability"]
     assert block["samples"] == SAMPLES and block["go"] == int(go.sum())
-    assert block["lower_bound"] <= block["estimate"] <= block["upper_bound"]
+    assert block["lower_bound"] <= block["availability"] <= block["upper_bound"]
     reasons = table["no_go_reason"][~go]
-    assert sum(block["no_go_reasons"].values()) + block["not_converged"] == int((~go).sum())
-    for name, count in block["no_go_reasons"].items():
-        assert count == int(np.sum(reasons == [str(r) for r in NO_GO_REASONS].index(name)))
+    assert sum(block["no_go_by_reason"].values()) + block["not_converged"] == int((~go).sum())
+    for name, count in block["no_go_by_reason"].items():
+        assert count == int(np.sum(reasons == VERDICTS.index(name)))
+    assert np.all(table["no_go_reason"][go] == 0)
     # The reserve, the success and the placards are over the go days.
     reached = np.isin(status[go], [Status.INSERTED.code, Status.PROPELLANT_DEPLETED.code])
     margins = np.where(reached, table["propellant_margin_kg"][go], -np.inf)

@@ -22,7 +22,6 @@ from scipy import stats
 from launchtool.config.dispersions import FlightDaySettings
 from launchtool.config.wind import WindProfile, load_wind_profile
 from launchtool.dispersions.flight_day import (
-    NO_GO_REASONS,
     WIND_CHANGE_SPAWN_KEY,
     FlightDay,
     availability,
@@ -37,7 +36,7 @@ from launchtool.dispersions.statistics import (
     summarise,
 )
 from launchtool.errors import InputError
-from launchtool.optimize.day_of_launch import NoGoReason
+from launchtool.optimize.day_of_launch import VERDICTS, NoGoReason
 from launchtool.simulation.results import Status
 from launchtool.winds.change import launch_time_profile, load_change_model
 from launchtool.winds.sets import profile_csv
@@ -120,12 +119,12 @@ def test_exactly_the_winds_beyond_the_threshold_are_q_alpha_no_go_days(
 
 def test_a_row_holds_the_verdict_and_the_paired_plan(scaled: FlightDay) -> None:
     go = scaled.fly(np.array([0.0]), 0).result.row()  # design x1.0: a go day
-    assert go["go"] == 1.0 and math.isnan(go["no_go_reason"])
+    assert go["go"] == 1.0 and go["no_go_reason"] == VERDICTS.index("go") == 0
     assert go["plan_status"] == Status.INSERTED.code and np.isfinite(go["plan_margin_kg"])
     assert set(go) >= set(FlightDay.columns)
     no_go = scaled.fly(np.array([5.0]), 5).result.row()  # x4.0
     assert no_go["go"] == 0.0 and no_go["status"] == Status.NO_GO.code
-    assert NO_GO_REASONS[int(no_go["no_go_reason"])] == NoGoReason.MAX_Q_ALPHA
+    assert VERDICTS[int(no_go["no_go_reason"])] == NoGoReason.MAX_Q_ALPHA
 
 
 def test_the_launch_wind_is_the_measured_one_plus_the_samples_own_change(
@@ -150,7 +149,7 @@ def test_the_launch_wind_is_the_measured_one_plus_the_samples_own_change(
 def _table(go: list[int], reasons: list[float], margins: list[float],
            plan: list[float]) -> dict[str, np.ndarray]:
     status = [Status.INSERTED.code if g else (
-        Status.NOT_CONVERGED.code if r == NO_GO_REASONS.index(NoGoReason.NOT_CONVERGED)
+        Status.NOT_CONVERGED.code if r == VERDICTS.index(NoGoReason.NOT_CONVERGED)
         else Status.NO_GO.code) for g, r in zip(go, reasons, strict=True)]
     n = len(go)
     return {"status": np.array(status), "go": np.array(go, dtype=float),
@@ -160,6 +159,7 @@ def _table(go: list[int], reasons: list[float], margins: list[float],
                                      else Status.PROPELLANT_DEPLETED.code for p in plan],
                                     dtype=float),
             "plan_max_q_alpha_Pa_rad": np.linspace(1000.0, 2000.0, n),
+            "design_margin_kg": np.where(np.array(go) == 1, np.array(margins), np.nan),
             "target_met": np.array(go, dtype=float), "trajectories": np.ones(n),
             "max_q_alpha_Pa_rad": np.where(np.array(go) == 1, 1500.0, np.nan)}
 
@@ -167,22 +167,24 @@ def _table(go: list[int], reasons: list[float], margins: list[float],
 def test_availability_counts_and_bounds() -> None:
     """go / N, the Clopper-Pearson bounds from the beta quantiles, the physical reasons
     apart from the optimiser's failures."""
-    q_alpha = float(NO_GO_REASONS.index(NoGoReason.MAX_Q_ALPHA))
-    numerical = float(NO_GO_REASONS.index(NoGoReason.NOT_CONVERGED))
+    q_alpha = float(VERDICTS.index(NoGoReason.MAX_Q_ALPHA))
+    numerical = float(VERDICTS.index(NoGoReason.NOT_CONVERGED))
     go = [1] * 17 + [0] * 3
-    reasons = [math.nan] * 17 + [q_alpha, q_alpha, numerical]
+    reasons = [0.0] * 17 + [q_alpha, q_alpha, numerical]
     block = availability(_table(go, reasons, [1.0] * 20, [1.0] * 20), 0.9)
-    assert block["go"] == 17 and block["samples"] == 20 and block["estimate"] == 0.85
-    assert block["no_go_reasons"] == {"max_q_alpha_Pa_rad": 2}
-    assert block["not_converged"] == 1
+    assert block["go"] == 17 and block["samples"] == 20 and block["availability"] == 0.85
+    assert block["no_go_by_reason"]["max_q_alpha_Pa_rad"] == 2
+    assert sum(block["no_go_by_reason"].values()) == 2 and block["not_converged"] == 1
+    assert block["main_no_go_reason"] == "max_q_alpha_Pa_rad"
+    # The lower bound counts the optimiser's failure as no go, the upper as a possible go.
     assert block["lower_bound"] == pytest.approx(stats.beta.ppf(0.1, 17, 4), rel=1e-12)
-    assert block["upper_bound"] == pytest.approx(stats.beta.ppf(0.9, 18, 3), rel=1e-12)
+    assert block["upper_bound"] == pytest.approx(stats.beta.ppf(0.9, 19, 2), rel=1e-12)
 
 
 def test_the_gain_is_paired_on_go_days_both_flights_inserted() -> None:
-    q_alpha = float(NO_GO_REASONS.index(NoGoReason.MAX_Q_ALPHA))
+    q_alpha = float(VERDICTS.index(NoGoReason.MAX_Q_ALPHA))
     go = [1, 1, 1, 1, 0]
-    table = _table(go, [math.nan] * 4 + [q_alpha], [10.0, 20.0, 30.0, 40.0, math.nan],
+    table = _table(go, [0.0] * 4 + [q_alpha], [10.0, 20.0, 30.0, 40.0, math.nan],
                    [12.0, 15.0, math.nan, 35.0, 1.0])
     gain = margin_gain(table, 1745.0)
     assert gain["paired_samples"] == 3
@@ -200,8 +202,7 @@ def test_the_reserve_and_placards_are_conditioned_on_launch() -> None:
     n = 2500
     go = (rng.random(n) < 0.8).astype(int).tolist()
     margins = np.where(np.array(go) == 1, 1000.0 + 50.0 * rng.standard_normal(n), np.nan)
-    reasons = [math.nan if g else float(NO_GO_REASONS.index(NoGoReason.MAX_Q_ALPHA))
-               for g in go]
+    reasons = [0.0 if g else float(VERDICTS.index(NoGoReason.MAX_Q_ALPHA)) for g in go]
     table = _table(go, reasons, margins.tolist(), margins.tolist())
     settings = StatisticsSettings(1000.0, 0.99865, 0.9, {"max_q_alpha_Pa_rad": 1745.0},
                                   SuccessRule("inserted", requires_target=True), (), (),
