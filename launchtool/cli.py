@@ -566,6 +566,7 @@ def availability(
     settings = availability_settings(inputs, samples=samples, seed=seed)
     out_dir = out or default_output(inputs.dispersion.loaded.mission.name, "availability")
     roles = inputs.roles()
+    _hold(out_dir, "availability")
     check_output_folder(out_dir, run_files("availability", steering_given=steering is not None),
                         roles, force, SCRATCH_FOLDERS["availability"])
     if steering is not None:
@@ -984,6 +985,7 @@ def winds_stats(
     name = source.name if source.is_dir() else source.stem
     suffix = "" if chosen is None else f"_{chosen:02d}"
     folder = out or Path("out") / "winds" / f"{name}{suffix}_stats"
+    _hold(folder, "winds stats")
     if is_change_file(source):
         changed = change_stats(source, chosen, lead_h, folder, force)
         levels = changed.levels
