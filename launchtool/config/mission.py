@@ -447,6 +447,46 @@ Steering = Annotated[
 ]
 
 
+class EndCriterion(Strict):
+    """One criterion of a phase's ``first_of`` end: exactly one of the fields."""
+
+    time_s: float | None = Field(
+        default=None, ge=0, le=MAX_TIME_S,
+        description="met at this time since the flight's start (s)")
+    duration_s: float | None = Field(
+        default=None, gt=0, le=MAX_TIME_S,
+        description="met this long after the phase starts (s)")
+    burnout: str | None = Field(
+        default=None,
+        description="met when this element, burning in the phase, has burned its "
+        "propellant (an element's name)")
+    heating_below_W_m2: float | None = Field(
+        default=None, gt=0, le=1e9,
+        description="met when the free-molecular heating 0.5 rho V^3 falls below this "
+        "(W/m^2)")
+    altitude_m: Length | None = Field(
+        default=None,
+        description="met when the geodetic altitude crosses this, in either direction (m)")
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> EndCriterion:
+        given = [name for name, value in self if value is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "give exactly one of time_s, duration_s, burnout, heating_below_W_m2, "
+                f"altitude_m (got {given or 'none'})")
+        return self
+
+    @property
+    def kind(self) -> str:
+        """Name of the field that is set."""
+        return next(name for name, value in self if value is not None)
+
+
+# The criteria whose time is known when a phase starts (the others are state events).
+KNOWN_TIME_CRITERIA = ("time_s", "duration_s", "burnout")
+
+
 class PhaseEnd(Strict):
     """The event that ends a phase: exactly one of the fields."""
 
@@ -471,6 +511,11 @@ class PhaseEnd(Strict):
         default=None,
         description="true: end at the target's cutoff (inertial speed or orbital energy); "
         "the last phase only")
+    first_of: list[EndCriterion] | None = Field(
+        default=None, min_length=2, max_length=8,
+        description="end at whichever of these criteria is met first (each one of time_s, "
+        "duration_s, burnout, heating_below_W_m2, altitude_m; at most one of the last two): "
+        "a phase that would otherwise wait for an event that may never come")
 
     @model_validator(mode="after")
     def _exactly_one(self) -> PhaseEnd:
@@ -478,14 +523,95 @@ class PhaseEnd(Strict):
         if len(given) != 1:
             raise ValueError(
                 "give exactly one of time_s, duration_s, burnout, heating_below_W_m2, "
-                f"altitude_m, insertion (got {given or 'none'})"
+                f"altitude_m, insertion, first_of (got {given or 'none'})"
             )
+        if self.first_of is not None:
+            states = [k for k, c in enumerate(self.first_of)
+                      if c.kind not in KNOWN_TIME_CRITERIA]
+            if len(states) > 1:
+                raise FieldValueError(("first_of", states[1]), (
+                    "first_of takes at most one state criterion (heating_below_W_m2 or "
+                    "altitude_m); the others must be time_s, duration_s or burnout"))
         return self
 
     @property
     def kind(self) -> str:
         """Name of the field that is set."""
         return next(name for name, value in self if value is not None)
+
+    def criteria(self) -> list[tuple[str, float | str]]:
+        """Every criterion that ends the phase as ``(field, value)``: one, or those of
+        ``first_of``."""
+        if self.first_of is None:
+            return [(self.kind, getattr(self, self.kind))]
+        return [(c.kind, getattr(c, c.kind)) for c in self.first_of]
+
+    def known_time(self) -> bool:
+        """Every criterion's time is known when the phase starts (no state event)."""
+        return all(kind in KNOWN_TIME_CRITERIA for kind, _ in self.criteria())
+
+
+class EventCriterion(Strict):
+    """When a mission event fires: exactly one of the fields, met wherever the flight is."""
+
+    time_s: float | None = Field(
+        default=None, ge=0, le=MAX_TIME_S,
+        description="at this time since the flight's start (s)")
+    heating_below_W_m2: float | None = Field(
+        default=None, gt=0, le=1e9,
+        description="when the free-molecular heating 0.5 rho V^3 falls through this, from "
+        "above (W/m^2; the fairing jettison)")
+    altitude_above_m: Length | None = Field(
+        default=None,
+        description="when the geodetic altitude rises through this, from below (m)")
+    dynamic_pressure_below_Pa: float | None = Field(
+        default=None, gt=0, le=1e9,
+        description="when the dynamic pressure falls through this, from above (Pa)")
+    burnout: str | None = Field(
+        default=None,
+        description="when this element, burning, has burned its propellant (an element's "
+        "name; its burn ends there)")
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> EventCriterion:
+        given = [name for name, value in self if value is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "give exactly one of time_s, heating_below_W_m2, altitude_above_m, "
+                f"dynamic_pressure_below_Pa, burnout (got {given or 'none'})")
+        return self
+
+    @property
+    def kind(self) -> str:
+        """Name of the field that is set."""
+        return next(name for name, value in self if value is not None)
+
+
+class Event(Strict):
+    """A mission event: its actions happen once, when its criterion is first met, in
+    whichever phase the flight is (docs/physics_3dof.md, Events)."""
+
+    name: str = Field(min_length=1,
+                      description="the event's name, unique in the mission (outputs use it)")
+    when: EventCriterion = Field(description="the criterion that fires the event")
+    jettison: list[str] = Field(
+        default_factory=list,
+        description="elements and jettison items that leave when it fires, with any "
+        "propellant left in them (none that a phase jettisons)")
+    ignite: list[str] = Field(
+        default_factory=list,
+        description="elements lit when it fires, after the jettisons (none that a phase "
+        "ignites)")
+    cutoff: list[str] = Field(
+        default_factory=list,
+        description="liquid elements whose engines shut down when it fires (for the rest "
+        "of the flight)")
+
+    @model_validator(mode="after")
+    def _does_something(self) -> Event:
+        if not (self.jettison or self.ignite or self.cutoff):
+            raise ValueError("an event needs at least one action: jettison, ignite or cutoff")
+        return self
 
 
 class Phase(Strict):
@@ -688,6 +814,10 @@ class Mission(Strict):
                                      description="integrator step and time limit")
     phases: list[Phase] = Field(min_length=1, max_length=MAX_PHASES,
                                 description="the phases of flight, in the order flown")
+    events: list[Event] = Field(
+        default_factory=list, max_length=62,
+        description="actions fired by their own criteria wherever the flight is, apart from "
+        "the phase order (default: none)")
     optimization: Optimization | None = Field(
         default=None,
         description="what optimize may change and how it runs (absent: the mission cannot "
@@ -721,6 +851,9 @@ class Mission(Strict):
         closed = [phase.closed_loop for phase in self.phases]
         if any(closed) and closed != sorted(closed, reverse=True):
             raise ValueError("closed_loop phases must be the first phases (first-stage flight)")
+        events = [event.name for event in self.events]
+        if len(set(events)) != len(events):
+            raise ValueError(f"event names must be unique, got {events}")
         if self.phases[-1].end.insertion and self.target is None:
             raise ValueError("the last phase ends at insertion but the mission has no target")
         self._guided_phase_ends_at_insertion()

@@ -19,7 +19,15 @@ from numba.typed import List
 from launchtool.guidance.phase_start import PS_IGNITION
 from launchtool.simulation.problem import Problem
 from launchtool.simulation.propagator import SU_SIZE, propagate
-from launchtool.simulation.results import PhaseRecord, Placards, Status, phase_records
+from launchtool.simulation.results import (
+    EventRecord,
+    PhaseRecord,
+    Placards,
+    Status,
+    event_records,
+    phase_records,
+    unfired_events,
+)
 from launchtool.simulation.run import Handover
 
 THREADED_MIN_CASES = 64  # below this the typed list and threads cost more than they save
@@ -40,6 +48,7 @@ class BatchResult:
     phase_times: np.ndarray  # (N, P, 2) start and end of each phase; NaN if never reached
     steps: np.ndarray  # (N, P) steps each phase took (0 if never reached)
     phase_ps: np.ndarray  # (N, P, PS_IGNITION + n_elements) each phase's start values
+    events: np.ndarray  # (N, n_events, 2) when each mission event fired, the heating there
 
     def status(self, k: int) -> Status:
         """How case ``k`` ended."""
@@ -53,12 +62,17 @@ class BatchResult:
         """The phases of case ``k`` as flown, named ``names`` (the problem's phase names)."""
         return phase_records(names, self.phase_times[k], self.steps[k], self.phase_ps[k])
 
+    def event_records(self, k: int, names: Sequence[str]) -> tuple[EventRecord, ...]:
+        """The mission events of case ``k`` as flown, named ``names``."""
+        return event_records(names, self.events[k])
+
 
 @njit(cache=True)
 def _fly_case(case, y0, t0, first_phase, ign0, k, status, t_end, y_end, summary, phase_times,
-              steps, phase_ps):
+              steps, phase_ps, events):
     s, t, y, _ = propagate(
-        case, y0, t0, first_phase, ign0, steps[k], phase_times[k], phase_ps[k], summary[k],
+        case, y0, t0, first_phase, ign0, events[k], steps[k], phase_times[k], phase_ps[k],
+        summary[k],
         np.zeros(0), np.zeros((0, y0.shape[0])), np.zeros((0, 1)), np.zeros(0, dtype=np.int64),
     )
     status[k] = s
@@ -68,11 +82,11 @@ def _fly_case(case, y0, t0, first_phase, ign0, k, status, t_end, y_end, summary,
 
 @njit(cache=True, parallel=True)
 def _threaded(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, phase_times,
-              steps, phase_ps):
+              steps, phase_ps, events):
     for i in prange(status.shape[0]):
         k = np.int64(i)  # prange counts unsigned; the typed list indexes signed
         _fly_case(cases[k], y0s[k], t0, first_phase, ign0, k, status, t_end, y_end, summary,
-                  phase_times, steps, phase_ps)
+                  phase_times, steps, phase_ps, events)
 
 
 def propagate_cases(cases: list[Problem], start: Handover | None = None,
@@ -85,6 +99,9 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
     first = cases[0]
     n_phases = first.phases.end_kind.shape[0]
     n_elements = first.layout.n_elements
+    fired = unfired_events(first.events.kind.shape[0])
+    if start is not None and start.events is not None:
+        fired = start.events
     if start is None:
         y0s = np.array([case.initial_state for case in cases])
         t0, first_phase, ign0 = 0.0, 0, np.zeros(n_elements)
@@ -95,9 +112,10 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
         np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros((n, y0s.shape[1])),
         np.zeros((n, SU_SIZE)), np.full((n, n_phases, 2), np.nan),
         np.zeros((n, n_phases), dtype=np.int64),
-        np.zeros((n, n_phases, PS_IGNITION + n_elements)))
+        np.zeros((n, n_phases, PS_IGNITION + n_elements)),
+        np.repeat(fired[None], n, axis=0))
     outputs = (result.status_codes, result.time_s, result.state, result.summary,
-               result.phase_times, result.steps, result.phase_ps)
+               result.phase_times, result.steps, result.phase_ps, result.events)
     ign0 = np.asarray(ign0, dtype=np.float64)
     if threads if threads is not None else n >= THREADED_MIN_CASES:
         typed = List()

@@ -25,7 +25,7 @@ from launchtool.errors import InputError
 from launchtool.guidance.enhanced import PitchLoop
 from launchtool.guidance.steering import Steering
 from launchtool.simulation import records
-from launchtool.simulation.phases import Integration, PhaseTable, compile_phases
+from launchtool.simulation.phases import EventTable, Integration, PhaseTable, compile_phases
 from launchtool.vehicle.aerodynamics import Aero
 from launchtool.vehicle.mass_properties import MassProperties
 from launchtool.vehicle.propulsion import (
@@ -51,6 +51,7 @@ class Problem(NamedTuple):
     pitch_loop: PitchLoop
     rigid_body: RigidBody | NoRigidBody  # NoRigidBody: the 6DOF is not compiled at all
     phases: PhaseTable
+    events: EventTable
     integration: Integration
     initial_state: np.ndarray
 
@@ -67,6 +68,7 @@ class ProblemInfo:
     element_names: list[str]
     phase_names: list[str]
     item_names: list[str]
+    event_names: list[str] = field(default_factory=list)
     final_elements: list[int] = field(default_factory=list)  # burning at the last phase
     model: str = "3dof"
 
@@ -94,9 +96,9 @@ def _check_model(mission: Mission, vehicle: Vehicle, model: str, files: tuple[st
     if model != "6dof":
         return
     for p, phase in enumerate(mission.phases):
-        if phase.closed_loop and phase.end.kind not in ("time_s", "duration_s", "burnout"):
+        if phase.closed_loop and not phase.end.known_time():
             raise InputError(files[0], f"phases[{p}].end", "a 6DOF closed-loop phase must "
-                             "end on time_s, duration_s or burnout")
+                             "end on time_s, duration_s or burnout (or the first of them)")
     forward = vehicle.autopilot.forward_block if vehicle.autopilot else None
     if forward is not None and forward.domain == "s" and len(forward.denominator) > 1:
         raise InputError(None, "autopilot.forward_block", "the forward (compensator) block "
@@ -156,12 +158,13 @@ def compile_problem(
         records.mass_properties_record(vehicle),
         records.steering_record(mission, frame, theta0, psi0),
         records.pitch_loop_record(mission, autopilot),
-        rigid, sequence.table, integration, y0)
+        rigid, sequence.table, sequence.events, integration, y0)
     info = ProblemInfo(
         mission=mission, vehicle=vehicle, mission_path=mission_path, vehicle_path=vehicle_path,
         wind=wind, element_names=[e.name for e in vehicle.elements],
         phase_names=[p.name for p in mission.phases],
         item_names=[i.name for i in vehicle.jettison_items],
+        event_names=[event.name for event in mission.events],
         final_elements=[int(e) for e in np.flatnonzero(sequence.burning[-1])], model=model)
     if mission.launch_site is not None:
         check_liftoff(problem, files[0], mission.launch_site.altitude_m)

@@ -100,18 +100,23 @@ from launchtool.guidance.steering import LAW_GUIDED, law_of
 from launchtool.numerics import HOT_OPTIONS, copy_into, hot
 from launchtool.simulation.phases import (
     END_ALTITUDE,
+    END_ALTITUDE_ABOVE,
     END_BURNOUT,
     END_DURATION,
+    END_DYNAMIC_PRESSURE_BELOW,
     END_HEATING_BELOW,
     END_INSERTION,
     END_TIME,
+    EventTable,
     Integration,
 )
 from launchtool.vehicle.aerodynamics import Aero
 from launchtool.vehicle.mass_properties import MassProperties
 from launchtool.vehicle.propulsion import (
+    EL_DRY,
     EL_KIND,
     KIND_LIQUID,
+    PhaseStack,
     Propulsion,
     element_thrust_and_flow,
     mass_and_thrust,
@@ -160,6 +165,14 @@ MAX_REFINEMENTS = 12
 K1, K2, K3, K4, Y_STAGE, Y_SAVE, Y_A, K_A, Y_B, K_B = range(10)
 STAGE_ROWS = 10
 
+# Columns of a flight's event record: when each event fired (NaN: not yet) and the
+# free-molecular heating there (the fairing placard).
+EV_TIME = 0
+EV_HEATING = 1
+EV_SIZE = 2
+NO_STOP = -1  # no known-time event ahead
+DEPLETION_STOP = -2  # the stop ahead is an element running dry (ends the flight)
+
 
 class Dynamics(NamedTuple):
     """The records the equations of motion read (the hot path binds only these)."""
@@ -176,6 +189,7 @@ class Dynamics(NamedTuple):
     steer_table: np.ndarray
     pitch_loop: PitchLoop
     rigid_body: RigidBody | NoRigidBody
+    events: EventTable  # the mission's events (what they do to the configuration)
 
 
 class PhaseEnd(NamedTuple):
@@ -215,7 +229,9 @@ class Flight(NamedTuple):
     phase-start values: the workspace (:func:`new_workspace`), the state at the phase's
     end, the phase's placard maxima (SU_* slots), the recorded history, the guidance, the
     6DOF flight computer's discrete state (DS_* slots), and the hand-over's scratch (the
-    previous phase's start values, a derivative)."""
+    previous phase's start values, a derivative), and the events: when each fired
+    (EV_* columns; rows already fired on entry are a hand-over's), the event functions at
+    the last point looked at and now, and the march's own copy of the firings."""
 
     ws: tuple
     y_end: np.ndarray
@@ -225,6 +241,9 @@ class Flight(NamedTuple):
     dstate: np.ndarray
     prev_ps: np.ndarray
     dy: np.ndarray
+    events: np.ndarray  # (N, EV_SIZE)
+    event_g: np.ndarray  # (N, 2): previous, current
+    march_events: np.ndarray  # (N, EV_SIZE)
 
 
 @njit(cache=True)
@@ -240,7 +259,7 @@ def dynamics_of(problem) -> Dynamics:
     return Dynamics(problem.model, problem.layout, problem.earth, problem.atmosphere,
                     problem.wind, problem.propulsion, problem.aero, problem.mass_properties,
                     problem.steering.frame, problem.steering.table, problem.pitch_loop,
-                    problem.rigid_body)
+                    problem.rigid_body, problem.events)
 
 
 @njit(cache=True)
@@ -338,8 +357,10 @@ def event_value(dyn: Dynamics, end: PhaseEnd, y: np.ndarray, aux: np.ndarray) ->
     """Event function of a state-event phase; the event is where it crosses zero."""
     if end.kind == END_HEATING_BELOW:
         return end.value - aux[AX_HEATING]
-    if end.kind == END_ALTITUDE:
+    if end.kind == END_ALTITUDE or end.kind == END_ALTITUDE_ABOVE:
         return aux[AX_ALTITUDE] - end.value
+    if end.kind == END_DYNAMIC_PRESSURE_BELOW:
+        return end.value - aux[AX_DYNAMIC_PRESSURE]
     integration = end.integration
     r = np.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2)
     if integration.cutoff_on_energy:
@@ -351,6 +372,206 @@ def event_value(dyn: Dynamics, end: PhaseEnd, y: np.ndarray, aux: np.ndarray) ->
     if target <= 0.0:
         target = np.sqrt(dyn.earth.mu_m3_s2 / r)
     return aux[AX_INERTIAL_SPEED] - target
+
+
+# --- events: criteria met wherever the flight is ------------------------------------------
+
+
+class DepletionRule(NamedTuple):
+    """Which burning elements running dry end a phase's flight: all but the one whose
+    burnout ends it (``skip_end``) or bounds it (``skip_bound``, a first_of), and, with
+    ``past`` (the optimiser's continuation), no liquid one."""
+
+    skip_end: int
+    skip_bound: int
+    past: bool
+
+
+@njit(cache=True, inline="always")
+def _fired(events: np.ndarray, i: int) -> bool:
+    return not np.isnan(events[i, EV_TIME])
+
+
+@hot
+def apply_events(dyn: Dynamics, stack: PhaseStack, events: np.ndarray) -> PhaseStack:
+    """A phase's configuration as the phase order gives it (``stack``) with the actions of
+    every event fired so far: jettisoned elements and items leave (their dry and item mass
+    with them), lit elements burn, cut-off and burned-out ones stop."""
+    table = dyn.events
+    inert = stack.inert_mass_kg
+    gone = 0
+    lit = 0
+    off = 0
+    for i in range(table.kind.shape[0]):
+        if not _fired(events, i):
+            continue
+        gone |= table.jettison[i]
+        lit |= table.ignite[i]
+        off |= table.cutoff[i]
+        if table.kind[i] == END_BURNOUT:
+            off |= 1 << table.element[i]
+        inert -= table.item_mass_kg[i]
+    elements = dyn.propulsion.elements
+    attached = stack.attached
+    for e in range(elements.shape[0]):
+        if (gone >> e) & 1 and (attached >> e) & 1:
+            inert -= elements[e, EL_DRY]
+    attached &= ~gone
+    return PhaseStack((stack.burning | lit) & ~off & attached, attached, inert)
+
+
+@njit(cache=True, inline="always")
+def _configured(dyn: Dynamics, phase: PhaseModel, events: np.ndarray) -> PhaseModel:
+    """``phase`` in the configuration the events fired so far leave (itself when the
+    mission has no events)."""
+    if dyn.events.kind.shape[0] == 0:
+        return phase
+    stack = apply_events(dyn, phase_stack(dyn.propulsion, phase.index), events)
+    return PhaseModel(phase.index, phase.aero_set, stack.burning != 0, phase.closed_loop,
+                      phase.law, stack)
+
+
+@njit(cache=True, inline="always")
+def _event_end(dyn: Dynamics, end: PhaseEnd, i: int) -> PhaseEnd:
+    """Event ``i``'s criterion as an event function reads it."""
+    return PhaseEnd(dyn.events.kind[i], dyn.events.value[i], end.integration)
+
+
+@njit(cache=True, inline="always")
+def _watched(dyn: Dynamics, end: PhaseEnd, events: np.ndarray, i: int) -> bool:
+    """Event ``i`` is a state event not yet fired, looked for in a phase ending at ``end``:
+    one with the phase end's own criterion is not (it fires where the phase ends on it)."""
+    kind = dyn.events.kind[i]
+    if _fired(events, i) or kind == END_TIME or kind == END_BURNOUT:
+        return False
+    return not (kind == end.kind and dyn.events.value[i] == end.value)
+
+
+@njit(cache=True, inline="always")
+def _any_watched(dyn: Dynamics, end: PhaseEnd, events: np.ndarray) -> bool:
+    for i in range(dyn.events.kind.shape[0]):  # noqa: SIM110 (numba compiles loops)
+        if _watched(dyn, end, events, i):
+            return True
+    return False
+
+
+@hot
+def _event_values(dyn: Dynamics, end: PhaseEnd, events: np.ndarray, y: np.ndarray,
+                  aux: np.ndarray, g: np.ndarray) -> bool:
+    """The watched events' functions at a point (``aux`` its derived quantities) into
+    ``g[:, 1]``; whether one crossed zero upward since ``g[:, 0]``."""
+    crossed = False
+    for i in range(dyn.events.kind.shape[0]):
+        if _watched(dyn, end, events, i):
+            g[i, 1] = event_value(dyn, _event_end(dyn, end, i), y, aux)
+            crossed = crossed or (g[i, 0] < 0.0 <= g[i, 1])
+    return crossed
+
+
+@njit(cache=True, inline="always")
+def _shift_values(g: np.ndarray):
+    """The current event functions become the previous ones."""
+    for i in range(g.shape[0]):
+        g[i, 0] = g[i, 1]
+
+
+@hot
+def _earliest_crossing(dyn, end, phase, events, g, t, h, ps, ws):
+    """Of the watched events that crossed inside the step ``[t, t + h]`` (its ends and
+    derivatives in ``stages[Y_A], [K_A], [Y_B], [K_B]``), the first: located on the step's
+    Hermite interpolant. Returns ``(i, tau, rate)``; ``i`` -1 when none crossed."""
+    best = -1
+    tau_best = np.inf
+    rate_best = 0.0
+    for i in range(dyn.events.kind.shape[0]):
+        if _watched(dyn, end, events, i) and g[i, 0] < 0.0 <= g[i, 1]:
+            tau, rate = _locate_in_step(dyn, _event_end(dyn, end, i), phase, t, h, g[i, 0],
+                                        g[i, 1], ps, ws)
+            if tau < tau_best:
+                best, tau_best, rate_best = i, tau, rate
+    return best, tau_best, rate_best
+
+
+@hot
+def _time_to_first_depletion(dyn, stack, events, t, y, ps, rule) -> float:
+    """When (s from ``t``) the first element burning in ``stack`` runs dry, of those whose
+    running dry ends the flight (``rule``; an element whose burnout is an event yet to fire
+    is not one: its burnout is that event)."""
+    elements = dyn.propulsion.elements
+    first = dyn.layout.propellant
+    table = dyn.events
+    limit = np.inf
+    for e in range(elements.shape[0]):
+        if rule.past and elements[e, EL_KIND] == KIND_LIQUID:
+            continue
+        if not ((stack.burning >> e) & 1 and (stack.attached >> e) & 1) or (
+                e == rule.skip_end or e == rule.skip_bound):
+            continue
+        pending = False
+        for i in range(table.kind.shape[0]):
+            pending = pending or (table.kind[i] == END_BURNOUT and table.element[i] == e
+                                  and not _fired(events, i))
+        if not pending:
+            limit = min(limit, time_to_depletion(elements, e, y[first + e],
+                                                 t - ps[PS_IGNITION + e]))
+    return limit
+
+
+@hot
+def _next_stop(dyn, phase, t, y, ps, events, rule, with_depletion):
+    """The first known-time event ahead of ``t`` (a time, a burning element's burnout) as
+    ``(time, i)``, or with ``with_depletion`` an element running dry first (``i``
+    DEPLETION_STOP); ``(inf, NO_STOP)`` when there is none."""
+    table = dyn.events
+    elements = dyn.propulsion.elements
+    first = dyn.layout.propellant
+    best = np.inf
+    which = NO_STOP
+    for i in range(table.kind.shape[0]):
+        if _fired(events, i):
+            continue
+        kind = table.kind[i]
+        t_i = np.inf
+        if kind == END_TIME:
+            t_i = max(table.value[i], t)
+        elif kind == END_BURNOUT:
+            e = table.element[i]
+            if (phase.stack.burning >> e) & 1:
+                t_i = t + max(0.0, time_to_depletion(elements, e, y[first + e],
+                                                     t - ps[PS_IGNITION + e]))
+        if t_i < best:
+            best, which = t_i, i
+    if with_depletion:
+        t_dry = t + _time_to_first_depletion(dyn, phase.stack, events, t, y, ps, rule)
+        if t_dry < best:
+            best, which = t_dry, DEPLETION_STOP
+    return best, which
+
+
+@hot
+def _fire(dyn: Dynamics, i: int, t: float, aux: np.ndarray, events: np.ndarray,
+          ps: np.ndarray):
+    """Event ``i`` fires at ``t`` (``aux`` the derived quantities there): its time and
+    heating recorded, the elements it lights given their ignition time."""
+    events[i, EV_TIME] = t
+    events[i, EV_HEATING] = aux[AX_HEATING]
+    lit = dyn.events.ignite[i]
+    for e in range(dyn.layout.n_elements):
+        if (lit >> e) & 1:
+            ps[PS_IGNITION + e] = t
+
+
+@hot
+def _fire_due(dyn, phase, t, y, ps, events, rule, aux, t_end):
+    """Fire every known-time event due by ``t_end`` (a phase's end, or its start),
+    returning the phase in the configuration they leave."""
+    for _ in range(dyn.events.kind.shape[0]):
+        t_stop, i = _next_stop(dyn, phase, t, y, ps, events, rule, False)
+        if i < 0 or t_stop > t_end + 1e-9:
+            break
+        _fire(dyn, i, t, aux, events, ps)
+        phase = _configured(dyn, phase, events)
+    return phase
 
 
 @hot
@@ -406,14 +627,19 @@ def _step_stop(y_start: np.ndarray, y_out: np.ndarray, aux: np.ndarray) -> int:
 
 
 @hot
-def integrate_phase(dyn, phase, t0, y0, length, n, ps, ws, y_out, local_summary, rec,
-                    rec_start):
+def integrate_phase(dyn, end, phase, t0, y0, length, n, ps, ws, y_out, local_summary, rec,
+                    rec_start, events, g, rule):
     """Integrate a phase over ``length`` seconds in ``n`` equal RK4 steps.
 
     Records ``n + 1`` rows from ``rec_start`` (when recording) and tracks the phase's
-    placard maxima. Returns ``(status, steps_done)``: status running, impact (the state is
-    left at the start of the step that began below ground) or diverged.
+    placard maxima. With events still to fire, :func:`_integrate_phase_with_events` flies
+    it. Returns ``(status, steps_done, rows, length_flown, phase)``: status running, impact
+    (the state is left at the start of the step that began below ground), diverged, or
+    (events) depleted; ``phase`` in the configuration the events left.
     """
+    if _events_ahead(dyn, events):
+        return _integrate_phase_with_events(dyn, end, phase, t0, y0, length, n, ps, ws, y_out,
+                                            local_summary, rec, rec_start, events, g, rule)
     stages, auxes, work = ws
     aux = auxes[0]
     h = length / n
@@ -429,23 +655,142 @@ def integrate_phase(dyn, phase, t0, y0, length, n, ps, ws, y_out, local_summary,
         _track_placards(aux, t, local_summary)
         stop = _step_stop(ycur, y_out, aux)
         if stop != STATUS_RUNNING:
-            return stop, k + 1 if stop == STATUS_DIVERGED else k
+            done = k + 1 if stop == STATUS_DIVERGED else k
+            rows = done + (1 if stop == STATUS_IMPACT else 0)
+            return stop, done, rows, done * length / n, phase
     # End point: one more evaluation for its derived quantities.
     derivative(dyn, phase, t0 + length, y_out, ps, stages[K1], aux, work, True)
     _record(rec, rec_start + n, t0 + length, y_out, aux, p)
     if aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M and length > 0.0:
-        return STATUS_IMPACT, n
-    return STATUS_RUNNING, n
+        return STATUS_IMPACT, n, n + 1, length, phase
+    return STATUS_RUNNING, n, n + 1, length, phase
+
+
+@njit(cache=True, inline="always")
+def _events_ahead(dyn: Dynamics, events: np.ndarray) -> bool:
+    """Some event has not fired yet."""
+    for i in range(dyn.events.kind.shape[0]):  # noqa: SIM110 (numba compiles loops)
+        if not _fired(events, i):
+            return True
+    return False
 
 
 @hot
-def guided_stages(propulsion, layout, p, t, y, ps, mass, thrust, flow, stages):
+def _integrate_phase_with_events(dyn, end, phase, t0, y0, length, n, ps, ws, y_out,
+                                 local_summary, rec, rec_start, events, g, rule):
+    """:func:`integrate_phase` with events to fire on the way, on the phase's own grid
+    ``t0 + k h``:
+
+    - a known-time event (a time, a burnout) inside a step ends a part-step there, fires,
+      and a part-step goes on to the grid point;
+    - a state event is looked for at each step start, whose derivative is evaluated anyway:
+      when its function changed sign over the step before, the crossing is located on that
+      step's Hermite interpolant, the step is flown again from its start to there and landed
+      on it exactly (secant RK4 steps, :func:`_land_on_event`), the event fires, and a
+      part-step goes on to the grid point. The step flown past it is thrown away.
+
+    The grid does not move with the event, so the end state is continuous in the event's
+    time (a step count that changed with it would jump). An event records two rows at its
+    time (before and after its actions), as a phase boundary does."""
+    stages, auxes, work = ws
+    aux = auxes[0]
+    h = length / n
+    copy_into(y_out, y0)
+    ycur = stages[Y_SAVE]
+    local_summary[:] = 0.0
+    p = phase.index
+    t_end = t0 + length
+    row = rec_start
+    k = 0  # the grid step being flown: t0 + k h to t0 + (k + 1) h
+    mid = False  # resumed inside step k, from t_mid (an event), not from its start
+    t_mid = t0
+    have_prev = False  # stages[Y_A], [K_A] and g[:, 0] hold the last point looked at
+    t_prev = t0
+    k_prev = 0
+    at_stop = False
+    watching = _any_watched(dyn, end, events)
+    t_stop, i_stop = _next_stop(dyn, phase, t0, y0, ps, events, rule, True)
+    steps = 0
+    while True:
+        t = t_mid if mid else (t_end if k >= n else t0 + k * h)
+        copy_into(ycur, y_out)
+        derivative(dyn, phase, t, ycur, ps, stages[K1], aux, work, True)
+        if watching and _event_values(dyn, end, events, ycur, aux, g) and have_prev:
+            # A state event inside the last step: fly that step again, to it.
+            copy_into(stages[Y_B], ycur)
+            copy_into(stages[K_B], stages[K1])
+            span = t - t_prev
+            i, tau, rate = _earliest_crossing(dyn, end, phase, events, g, t_prev, span, ps,
+                                              ws)
+            rk4_step(dyn, phase, t_prev, stages[Y_A], tau, ps, stages, auxes, work, y_out)
+            derivative(dyn, phase, t_prev + tau, y_out, ps, stages[K1], aux, work, True)
+            tau, finite = _land_on_event(dyn, _event_end(dyn, end, i), phase, t_prev, tau,
+                                         rate, tau, span - tau, ps, ws, y_out, rec, row)
+            row += 1
+            if not finite:
+                return STATUS_DIVERGED, steps, row - rec_start, t_prev - t0, phase
+            _fire(dyn, i, t_prev + tau, aux, events, ps)
+            phase = _configured(dyn, phase, events)
+            mid, t_mid, k, have_prev, at_stop = True, t_prev + tau, k_prev, False, False
+            watching = _any_watched(dyn, end, events)
+            t_stop, i_stop = _next_stop(dyn, phase, t_mid, y_out, ps, events, rule, True)
+            continue
+        if at_stop:
+            _record(rec, row, t, ycur, aux, p)
+            row += 1
+            if i_stop == DEPLETION_STOP:
+                return STATUS_DEPLETED, steps, row - rec_start, t - t0, phase
+            _fire(dyn, i_stop, t, aux, events, ps)
+            phase = _configured(dyn, phase, events)
+            have_prev, at_stop = False, False
+            watching = _any_watched(dyn, end, events)
+            t_stop, i_stop = _next_stop(dyn, phase, t, y_out, ps, events, rule, True)
+            continue
+        if k >= n:
+            break
+        t_next = t_end if k + 1 >= n else t0 + (k + 1) * h
+        step = h if not mid else t_next - t
+        to_stop = i_stop != NO_STOP and t_stop < t + step - 1e-9
+        if to_stop:
+            step = max(t_stop - t, 0.0)
+        rk4_rest(dyn, phase, t, ycur, step, ps, stages, K1, auxes[1], work, y_out)
+        steps += 1
+        _record(rec, row, t, ycur, aux, p)
+        row += 1
+        _track_placards(aux, t, local_summary)
+        stop = _step_stop(ycur, y_out, aux)
+        if stop != STATUS_RUNNING:
+            if stop == STATUS_IMPACT:
+                return stop, steps - 1, row - rec_start, t - t0, phase
+            return stop, steps, row - rec_start, t + step - t0, phase
+        if watching:
+            copy_into(stages[Y_A], ycur)
+            copy_into(stages[K_A], stages[K1])
+            _shift_values(g)
+            have_prev, t_prev, k_prev = True, t, k
+        if to_stop:
+            mid, t_mid, at_stop = True, t + step, True
+        else:
+            mid = False
+            k += 1
+    # The end point (stages[K1] and aux hold its derivative and derived quantities).
+    _record(rec, row, t_end, y_out, aux, p)
+    row += 1
+    if aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M and length > 0.0:
+        return STATUS_IMPACT, n, row - rec_start, length, phase
+    return STATUS_RUNNING, n, row - rec_start, length, phase
+
+
+@hot
+def guided_stages(propulsion, layout, p, t, y, ps, mass, thrust, flow, stages, removed_kg,
+                  removed):
     """The burn still to fly from phase ``p`` to the end, as the guidance's stage table
     (launchtool.guidance.peg ST_* rows): the current stage (``mass``, ``thrust`` and
     ``flow`` as measured) until its elements burn out, then each later set of burning
     elements from its ignition, in vacuum; the last stage is open-ended. Mass dropped
     within a stage (a fairing) is not foreseen: the guidance absorbs it when it happens.
-    Returns the number of stages."""
+    What events have dropped already (``removed_kg`` of inert mass, the elements of mask
+    ``removed``) is left out of the later stages. Returns the number of stages."""
     elements = propulsion.elements
     burning = propulsion.burning
     attached = propulsion.attached
@@ -463,11 +808,11 @@ def guided_stages(propulsion, layout, p, t, y, ps, mass, thrust, flow, stages):
         if n == 0:
             stage_mass, stage_thrust, stage_flow = mass, thrust, flow
         else:
-            stage_mass = propulsion.inert_mass_kg[q]
+            stage_mass = propulsion.inert_mass_kg[q] - removed_kg
             stage_thrust = 0.0
             stage_flow = 0.0
             for e in range(n_elements):
-                if attached[q, e]:
+                if attached[q, e] and not (removed >> e) & 1:
                     # Elements burning in an earlier stage are spent by now.
                     spent = False
                     for r in range(p, q):
@@ -519,8 +864,14 @@ def _guidance_cycle(dyn: Dynamics, guidance: Guidance, phase: PhaseModel, t: flo
     if not (thrust > 0.0 and flow > 0.0):
         return np.nan
     stage_table = guidance.stage_table
+    removed_kg = 0.0
+    removed = 0
+    if dyn.events.kind.shape[0] > 0:
+        as_ordered = phase_stack(dyn.propulsion, phase.index)
+        removed_kg = as_ordered.inert_mass_kg - phase.stack.inert_mass_kg
+        removed = as_ordered.attached & ~phase.stack.attached
     n_stages = guided_stages(dyn.propulsion, layout, phase.index, t, y, ps, mass, thrust,
-                             flow, stage_table)
+                             flow, stage_table, removed_kg, removed)
     passes = CYCLE_PASSES
     if guidance.state[GS_ENGAGED] == 0.0:
         engage(dyn.earth, guidance.target, y, stage_table, n_stages, guidance.state,
@@ -556,9 +907,33 @@ def _event_in_step(dyn, end, phase, t, h, g_a, y_start, ps, ws, y_out):
     return h, False, g_b
 
 
+@njit(cache=True, inline="always")
+def _events_in_step(dyn, end, phase, t, h, y_start, ps, ws, y_out, events, g):
+    """The first watched event whose function crosses zero in the step just flown from
+    ``y_start`` at ``t`` to ``y_out`` at ``t + h`` (``stages[K1]`` and ``auxes[0]`` its start's
+    derivative and derived quantities, left as they were), located on the step's Hermite
+    interpolant (one more evaluation, at the step's end). Returns ``(i, tau)``: -1 when
+    none crossed."""
+    stages, auxes, work = ws
+    aux = auxes[0]
+    _event_values(dyn, end, events, y_start, aux, g)
+    _shift_values(g)
+    copy_into(stages[Y_A], y_start)
+    copy_into(stages[K_A], stages[K1])
+    copy_into(stages[Y_B], y_out)
+    start_aux_row = auxes[1]
+    copy_into(start_aux_row, aux)
+    derivative(dyn, phase, t + h, y_out, ps, stages[K_B], aux, work, True)
+    i, tau = -1, h
+    if _event_values(dyn, end, events, y_out, aux, g):
+        i, tau, _ = _earliest_crossing(dyn, end, phase, events, g, t, h, ps, ws)
+    copy_into(aux, start_aux_row)
+    return i, tau
+
+
 @hot
 def integrate_guided_phase(dyn, end, guidance, phase, t0, y0, limit, ps, ws, y_out,
-                           local_summary, rec, rec_start):
+                           local_summary, rec, rec_start, events, g, rule):
     """Fly a guided phase: one RK4 step per guidance cycle, the guidance re-solved at each
     step start from the state there (engaged at the first guided phase, continued across
     the later ones), until the phase ends:
@@ -571,9 +946,14 @@ def integrate_guided_phase(dyn, end, guidance, phase, t0, y0, limit, ps, ws, y_o
     - any phase after ``limit`` seconds (its own length, or what propellant and time
       allow).
 
-    Returns ``(status, steps, rows_recorded, length, ended, rate)``: status running, impact
-    or diverged; ``ended`` true when the phase's own end (cutoff or event) was reached
-    before ``limit``; ``rate`` the insertion event function's rate over the last step.
+    Events fire on the way: a known-time one ends a step there, a state event found in a
+    step (as the phase's own, :func:`_events_in_step`) ends the step at it; the next
+    cycle starts from there, in the configuration it leaves.
+
+    Returns ``(status, steps, rows_recorded, length, ended, rate, phase)``: status running,
+    impact, diverged or (an element an event lit running dry) depleted; ``ended`` true
+    when the phase's own end (cutoff or event) was reached before ``limit``; ``rate`` the
+    insertion event function's rate over the last step; ``phase`` as the events left it.
     """
     stages, auxes, work = ws
     aux = auxes[0]
@@ -597,6 +977,10 @@ def integrate_guided_phase(dyn, end, guidance, phase, t0, y0, limit, ps, ws, y_o
     # Already past its threshold, a heating phase lasts no time.
     ended = state_event and g_a >= 0.0 and kind != END_ALTITUDE
     t_cut = t0 if ended else t_end
+    watching = _any_watched(dyn, end, events)
+    t_stop, i_stop = np.inf, NO_STOP
+    if _events_ahead(dyn, events):
+        t_stop, i_stop = _next_stop(dyn, phase, t0, y0, ps, events, rule, True)
     while t < t_cut - 1e-9:
         if not frozen:
             t_go = _guidance_cycle(dyn, guidance, phase, t, y_out, ps, pressure, stages[Y_B])
@@ -606,6 +990,9 @@ def integrate_guided_phase(dyn, end, guidance, phase, t0, y0, limit, ps, ws, y_o
         h = min(cycle, t_cut - t)
         if h <= 0.0:
             break
+        to_stop = i_stop != NO_STOP and t_stop < t + h - 1e-9
+        if to_stop:
+            h = max(t_stop - t, 0.0)
         copy_into(ycur, y_out)
         rk4_step(dyn, phase, t, ycur, h, ps, stages, auxes, work, y_out)
         # The cutoff event's value at the step start (frozen: an insertion phase): only the
@@ -616,19 +1003,44 @@ def integrate_guided_phase(dyn, end, guidance, phase, t0, y0, limit, ps, ws, y_o
         if stop != STATUS_RUNNING:
             _record(rec, rec_start + k, t, ycur, aux, p)
             if stop == STATUS_DIVERGED:
-                return STATUS_DIVERGED, k + 1, k + 1, t + h - t0, False, 0.0
-            return STATUS_IMPACT, k, k + 1, t - t0, False, 0.0
+                return STATUS_DIVERGED, k + 1, k + 1, t + h - t0, False, 0.0, phase
+            return STATUS_IMPACT, k, k + 1, t - t0, False, 0.0, phase
+        t_cut_before, ended_before = t_cut, ended
         if state_event:
             # A sign change of the event function ends the phase inside the step.
             h, crossed, g_a = _event_in_step(dyn, end, phase, t, h, g_a, ycur, ps, ws, y_out)
             if crossed:
                 t_cut = t + h
                 ended = True
+        fired = NO_STOP
+        if watching:
+            i, tau = _events_in_step(dyn, end, phase, t, h, ycur, ps, ws, y_out, events, g)
+            if i >= 0:
+                # An event before the step's end (and before the phase's own, if that
+                # came in it): the step ends at the event.
+                rk4_step(dyn, phase, t, ycur, tau, ps, stages, auxes, work, y_out)
+                h, fired = tau, i
+                t_cut, ended = t_cut_before, ended_before
+        if to_stop and fired == NO_STOP:
+            fired = i_stop
         _record(rec, rec_start + k, t, ycur, aux, p)
         _track_placards(aux, t, local_summary)
         pressure = aux[AX_PRESSURE]
         k += 1
         t += h
+        if fired != NO_STOP:
+            scratch = auxes[1]
+            derivative(dyn, phase, t, y_out, ps, stages[K_B], scratch, work, True)
+            if fired == DEPLETION_STOP:
+                derivative(dyn, phase, t, y_out, ps, stages[K1], aux, work, True)
+                _record(rec, rec_start + k, t, y_out, aux, p)
+                return STATUS_DEPLETED, k, k + 1, t - t0, False, 0.0, phase
+            _fire(dyn, fired, t, scratch, events, ps)
+            phase = _configured(dyn, phase, events)
+            watching = _any_watched(dyn, end, events)
+            t_stop, i_stop = _next_stop(dyn, phase, t, y_out, ps, events, rule, True)
+            if state_event:
+                g_a = event_value(dyn, end, y_out, scratch)
         if t >= t_cut - 1e-9:
             t = t_cut
             if insertion and frozen and t_cut < t_end:
@@ -639,8 +1051,8 @@ def integrate_guided_phase(dyn, end, guidance, phase, t0, y0, limit, ps, ws, y_o
     derivative(dyn, phase, t, y_out, ps, stages[K1], aux, work, True)
     _record(rec, rec_start + k, t, y_out, aux, p)
     if aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M and t > t0:
-        return STATUS_IMPACT, k, k + 1, t - t0, False, 0.0
-    return STATUS_RUNNING, k, k + 1, t - t0, ended, rate
+        return STATUS_IMPACT, k, k + 1, t - t0, False, 0.0, phase
+    return STATUS_RUNNING, k, k + 1, t - t0, ended, rate, phase
 
 
 @hot
@@ -663,11 +1075,14 @@ def _normalise_rigid_body(dyn: Dynamics, y: np.ndarray):
 
 
 @hot
-def integrate_phase_6dof(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate,
-                         rec, rec_start):
+def integrate_phase_6dof(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary,
+                         dstate, rec, rec_start, events, g, rule):
     """Integrate a closed-loop phase with the 6DOF: RK4 sub-steps aligned to the flight
     computer's sample clock (the autopilot runs at each sample instant and its gimbal
-    commands are held in between). Returns ``(status, rows_recorded, time_reached)``."""
+    commands are held in between). Events fire on the way as in a guided phase (a
+    sub-step ends at each; a state event is looked for with one more evaluation a
+    sub-step, while one is watched). Returns ``(status, rows_recorded, time_reached,
+    phase)``."""
     stages, auxes, work = ws
     aux = auxes[0]
     rigid = dyn.rigid_body
@@ -681,6 +1096,10 @@ def integrate_phase_6dof(dyn, phase, t0, y0, length, ps, ws, y_out, local_summar
     t = t0
     rows = 0
     p = phase.index
+    watching = _any_watched(dyn, end, events)
+    t_stop, i_stop = np.inf, NO_STOP
+    if _events_ahead(dyn, events):
+        t_stop, i_stop = _next_stop(dyn, phase, t0, y0, ps, events, rule, True)
     while t < t_end - 1e-12:
         if rigid.autopilot and t >= dstate[DS_NEXT_SAMPLE] - 1e-9:
             derivative(dyn, phase, t, y_out, ps, stages[K1], aux, work, True)
@@ -691,6 +1110,9 @@ def integrate_phase_6dof(dyn, phase, t0, y0, length, ps, ws, y_out, local_summar
         h = min(h_max, t_end - t)
         if rigid.autopilot:
             h = min(h, dstate[DS_NEXT_SAMPLE] - t)
+        to_stop = i_stop != NO_STOP and t_stop < t + h - 1e-9
+        if to_stop:
+            h = max(t_stop - t, 0.0)
         copy_into(ycur, y_out)
         rk4_step(dyn, phase, t, ycur, h, ps, stages, auxes, work, y_out)
         _normalise_rigid_body(dyn, y_out)
@@ -699,55 +1121,77 @@ def integrate_phase_6dof(dyn, phase, t0, y0, length, ps, ws, y_out, local_summar
         _track_placards(aux, t, local_summary)
         stop = _step_stop(ycur, y_out, aux)
         if stop != STATUS_RUNNING:
-            return stop, rows, t + h if stop == STATUS_DIVERGED else t
+            return stop, rows, t + h if stop == STATUS_DIVERGED else t, phase
         if (rigid.autopilot and aux[AX_DYNAMIC_PRESSURE] > TUMBLE_MIN_Q_PA
                 and aux[AX_ALPHA_TOTAL] > TUMBLE_ALPHA_RAD):
-            return STATUS_TUMBLING, rows, t + h
+            return STATUS_TUMBLING, rows, t + h, phase
+        fired = NO_STOP
+        if watching:
+            i, tau = _events_in_step(dyn, end, phase, t, h, ycur, ps, ws, y_out, events, g)
+            if i >= 0:
+                rk4_step(dyn, phase, t, ycur, tau, ps, stages, auxes, work, y_out)
+                _normalise_rigid_body(dyn, y_out)
+                h, fired = tau, i
+        if to_stop and fired == NO_STOP:
+            fired = i_stop
         t += h
+        if fired != NO_STOP:
+            scratch = auxes[1]
+            derivative(dyn, phase, t, y_out, ps, stages[K_B], scratch, work, True)
+            if fired == DEPLETION_STOP:
+                derivative(dyn, phase, t, y_out, ps, stages[K1], aux, work, True)
+                _record(rec, rec_start + rows, t, y_out, aux, p)
+                return STATUS_DEPLETED, rows, t, phase
+            _fire(dyn, fired, t, scratch, events, ps)
+            phase = _configured(dyn, phase, events)
+            watching = _any_watched(dyn, end, events)
+            t_stop, i_stop = _next_stop(dyn, phase, t, y_out, ps, events, rule, True)
     derivative(dyn, phase, t_end, y_out, ps, stages[K1], aux, work, True)
     _record(rec, rec_start + rows, t_end, y_out, aux, p)
-    return STATUS_RUNNING, rows, t_end
+    return STATUS_RUNNING, rows, t_end, phase
 
 
-def fly_rigid_body_phase(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate,
-                         rec, rec_start):
+def fly_rigid_body_phase(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary,
+                         dstate, rec, rec_start, events, g, rule):
     """:func:`integrate_phase_6dof`; compiled only for problems that carry a rigid body."""
 
 
 @overload(fly_rigid_body_phase, jit_options=HOT_OPTIONS)
-def _fly_rigid_body_phase(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate,
-                          rec, rec_start):
+def _fly_rigid_body_phase(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary,
+                          dstate, rec, rec_start, events, g, rule):
     if not _carries_rigid_body(dyn):
-        def stub(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate, rec,
-                 rec_start):
-            return STATUS_DIVERGED, 0, t0  # never flown: no closed-loop 6DOF phase
+        def stub(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate, rec,
+                 rec_start, events, g, rule):
+            return STATUS_DIVERGED, 0, t0, phase  # never flown: no closed-loop 6DOF phase
         return stub
 
-    def impl(dyn, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate, rec,
-             rec_start):
-        return integrate_phase_6dof(dyn, phase, t0, y0, length, ps, ws, y_out,
-                                    local_summary, dstate, rec, rec_start)
+    def impl(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate, rec,
+             rec_start, events, g, rule):
+        return integrate_phase_6dof(dyn, end, phase, t0, y0, length, ps, ws, y_out,
+                                    local_summary, dstate, rec, rec_start, events, g, rule)
     return impl
 
 
-@hot
-def _depletion_limit(problem, p, t, y, ps):
-    """When (s from ``t``) the first element burning in phase ``p`` runs dry; the element
-    whose burnout ends the phase is left out (the phase's own end)."""
-    elements = problem.propulsion.elements
-    first = problem.layout.propellant
-    kind = problem.phases.end_kind[p]
-    exclude = problem.phases.end_element[p] if kind == END_BURNOUT else -1
-    limit = np.inf
-    past = problem.integration.burn_past_depletion and kind == END_INSERTION
-    for e in range(elements.shape[0]):
-        if past and elements[e, EL_KIND] == KIND_LIQUID:
-            continue
-        if problem.propulsion.burning[p, e] and problem.propulsion.attached[p, e] and (
-                e != exclude):
-            limit = min(limit, time_to_depletion(elements, e, y[first + e],
-                                                 t - ps[PS_IGNITION + e]))
-    return limit
+@njit(cache=True, inline="always")
+def _depletion_rule(problem, p: int) -> DepletionRule:
+    """Which elements running dry end phase ``p``'s flight: not the one whose burnout ends
+    it (its own end) or bounds it (a first_of). The optimiser's continuation burns liquid
+    engines on past an empty tank where the phase waits for a state event (the insertion,
+    a heating or an altitude): a flight that runs dry before its event goes on, smoothly,
+    instead of ending there (Integration.burn_past_depletion)."""
+    table = problem.phases
+    kind = table.end_kind[p]
+    past = problem.integration.burn_past_depletion and kind >= END_HEATING_BELOW
+    return DepletionRule(table.end_element[p] if kind == END_BURNOUT else -1,
+                         table.bound_element[p], past)
+
+
+@njit(cache=True, inline="always")
+def _depletion_limit(problem, dyn, phase, t, y, ps, events):
+    """When (s from ``t``) the first element burning in ``phase`` (as the events left it)
+    runs dry, of those whose running dry ends the flight (:func:`_depletion_rule`)."""
+    return _time_to_first_depletion(dyn, phase.stack, events, t, y, ps,
+                                    _depletion_rule(problem, phase.index))
 
 
 @njit(cache=True, inline="always")
@@ -800,8 +1244,13 @@ def _locate_in_step(dyn, end, phase, t, h, g_a, g_b, ps, ws):
 
 
 @hot
-def _march_to_event(dyn, end, phase, t, y, limit, coarse, ps, ws):
+def _march_to_event(dyn, end, phase, t, y, limit, coarse, ps, ws, events, g, rule):
     """March at the bracketing step until the event function changes sign.
+
+    Events still to fire fire on the way, in the march's own copy of the firings
+    (``events``): a known-time one ends a part-step there, a state event is put at its
+    crossing on the step's Hermite interpolant; the march goes on from there in the
+    configuration it leaves (the phase is flown afterwards, and its events located then).
 
     Returns ``(found, length, rate, stop)``: the event's time into the phase from the
     step's Hermite interpolant and the event function's rate there, or the distance
@@ -819,10 +1268,19 @@ def _march_to_event(dyn, end, phase, t, y, limit, coarse, ps, ws):
     g0 = event_value(dyn, end, y_a, aux)
     if g0 >= 0.0 and kind != END_ALTITUDE:
         return True, 0.0, 0.0, STATUS_RUNNING
+    ahead = _events_ahead(dyn, events)
+    t_stop, i_stop = np.inf, NO_STOP
+    if ahead:
+        _event_values(dyn, end, events, y_a, aux, g)
+        _shift_values(g)
+        t_stop, i_stop = _next_stop(dyn, phase, t, y_a, ps, events, rule, False)
     tau = 0.0
     g_a = g0
     while tau < limit - 1e-12:
         h = min(coarse, limit - tau)
+        to_stop = i_stop != NO_STOP and t_stop < t + tau + h - 1e-9
+        if to_stop:
+            h = max(t_stop - t - tau, 0.0)
         rk4_rest(dyn, phase, t + tau, y_a, h, ps, stages, K_A, auxes[1], work, y_b)
         if not _state_ok(y_b):
             return False, tau + h, 0.0, STATUS_DIVERGED
@@ -830,13 +1288,43 @@ def _march_to_event(dyn, end, phase, t, y, limit, coarse, ps, ws):
         if aux[AX_ALTITUDE] < IMPACT_ALTITUDE_M and kind != END_ALTITUDE:
             return False, tau + h, 0.0, STATUS_IMPACT
         g_b = event_value(dyn, end, y_b, aux)
-        if (g_b >= 0.0 and g_a < 0.0) or (kind == END_ALTITUDE and g_b * g0 <= 0.0):
+        own = (g_b >= 0.0 and g_a < 0.0) or (kind == END_ALTITUDE and g_b * g0 <= 0.0)
+        step, rate = h, 0.0
+        if own:
             step, rate = _locate_in_step(dyn, end, phase, t + tau, h, g_a, g_b, ps, ws)
+        first = -1
+        tau_e = 0.0
+        if ahead and _event_values(dyn, end, events, y_b, aux, g):
+            i, tau_e, _ = _earliest_crossing(dyn, end, phase, events, g, t + tau, h, ps, ws)
+            if not own or tau_e < step:
+                first = i
+        if first < 0 and own:
             return True, tau + step, rate, STATUS_RUNNING
-        tau += h
-        copy_into(y_a, y_b)
-        copy_into(stages[K_A], stages[K_B])
-        g_a = g_b
+        if first >= 0:
+            # A state event first: on from its crossing (the step's interpolant).
+            _hermite(y_a, stages[K_A], y_b, stages[K_B], h, tau_e / h, stages[Y_STAGE])
+            copy_into(y_a, stages[Y_STAGE])
+            tau += tau_e
+        else:
+            tau += h
+            copy_into(y_a, y_b)
+            copy_into(stages[K_A], stages[K_B])
+            g_a = g_b
+            if ahead:
+                _shift_values(g)
+            if not to_stop:
+                continue
+            first = i_stop
+        # An event fires at t + tau: the march goes on in the configuration it leaves.
+        derivative(dyn, phase, t + tau, y_a, ps, stages[K_A], aux, work, True)
+        _fire(dyn, first, t + tau, aux, events, ps)
+        phase = _configured(dyn, phase, events)
+        derivative(dyn, phase, t + tau, y_a, ps, stages[K_A], aux, work, True)
+        g_a = event_value(dyn, end, y_a, aux)
+        _event_values(dyn, end, events, y_a, aux, g)
+        _shift_values(g)
+        ahead = _events_ahead(dyn, events)
+        t_stop, i_stop = _next_stop(dyn, phase, t + tau, y_a, ps, events, rule, False)
     return False, tau, 0.0, STATUS_RUNNING
 
 
@@ -948,14 +1436,30 @@ def _is_event(end: PhaseEnd) -> bool:
 
 
 @njit(cache=True, inline="always")
-def _known_length(problem, p, t, y, ps):
-    """The length (s) of phase ``p`` starting at ``t`` whose end is known when it starts (a
-    time, a duration, an element's burnout), cut short when the propellant or the flight's
-    time runs out first. Returns ``(length, status)``: status running, or what cut it."""
+def _bound_length(problem, p, t, y, ps):
+    """How long phase ``p`` starting at ``t`` may last before a first_of bound (a time, a
+    duration, an element's burnout) ends it normally; inf without one."""
     table = problem.phases
+    bound = min(table.bound_time_s[p] - t, table.bound_duration_s[p])
+    e = table.bound_element[p]
+    if e >= 0:
+        bound = min(bound, time_to_depletion(problem.propulsion.elements, e,
+                                             y[problem.layout.propellant + e],
+                                             t - ps[PS_IGNITION + e]))
+    return max(0.0, bound)
+
+
+@njit(cache=True, inline="always")
+def _known_length(problem, dyn, phase, t, y, ps, events):
+    """The length (s) of ``phase`` starting at ``t`` whose end is known when it starts (a
+    time, a duration, an element's burnout, or the first of them), cut short when the
+    propellant or the flight's time runs out first. Returns ``(length, status)``: status
+    running, or what cut it."""
+    table = problem.phases
+    p = phase.index
     kind = table.end_kind[p]
     value = table.end_value[p]
-    depletion = _depletion_limit(problem, p, t, y, ps)
+    depletion = _depletion_limit(problem, dyn, phase, t, y, ps, events)
     if kind == END_TIME:
         length = max(0.0, value - t)
     elif kind == END_DURATION:
@@ -965,6 +1469,9 @@ def _known_length(problem, p, t, y, ps):
         length = time_to_depletion(problem.propulsion.elements, e,
                                    y[problem.layout.propellant + e], t - ps[PS_IGNITION + e])
         length = max(0.0, length)
+        if not (phase.stack.burning >> e) & 1:
+            length = 0.0  # an event cut it off or dropped it: its burn is over
+    length = min(length, _bound_length(problem, p, t, y, ps))
     status = STATUS_RUNNING
     if depletion < length - 1e-9:
         length = depletion
@@ -976,14 +1483,20 @@ def _known_length(problem, p, t, y, ps):
 
 
 @njit(cache=True, inline="always")
-def _event_limit(problem, p, t, y, ps):
-    """How long state-event phase ``p`` starting at ``t`` may last: its maximum duration,
-    and what the propellant and the flight's time allow. Returns ``(limit, status)``:
-    status the flight ends with when the limit comes before the event."""
-    depletion = _depletion_limit(problem, p, t, y, ps)
+def _event_limit(problem, dyn, phase, t, y, ps, events):
+    """How long state-event ``phase`` starting at ``t`` may last: its maximum duration,
+    and what the propellant and the flight's time allow, or a first_of bound before them.
+    Returns ``(limit, status)``: status the flight ends with when the limit comes before
+    the event (running: a bound, which ends the phase normally)."""
+    p = phase.index
+    depletion = _depletion_limit(problem, dyn, phase, t, y, ps, events)
     limit = min(problem.phases.max_duration_s[p], depletion,
                 problem.integration.max_time_s - t)
-    return limit, STATUS_DEPLETED if limit == depletion else STATUS_TIME_LIMIT
+    status = STATUS_DEPLETED if limit == depletion else STATUS_TIME_LIMIT
+    bound = _bound_length(problem, p, t, y, ps)
+    if bound <= limit:
+        return bound, STATUS_RUNNING
+    return limit, status
 
 
 @njit(cache=True, inline="always")
@@ -1008,61 +1521,91 @@ def _step_count(problem, p: int, length: float) -> int:
 
 
 @njit(cache=True, inline="always")
-def _march_length(problem, dyn, phase, end, t, y, ps, ws):
+def _march_length(problem, dyn, phase, end, t, y, ps, flight):
     """The length of a state-event phase from the march (the time of its event), or how
-    far the march got. Returns ``(length, rate, coarse, status)``: the event function's
-    rate at the event, the bracketing step, status running or what ended the march before
-    the event (impact, divergence, the propellant or the time)."""
+    far the march got. Returns ``(found, length, rate, coarse, status)``: whether the event
+    was found, the event function's rate at the event, the bracketing step, status running
+    (the event, or a first_of bound) or what ended the march before the event (impact,
+    divergence, the propellant or the time)."""
     p = phase.index
-    limit, limit_status = _event_limit(problem, p, t, y, ps)
+    limit, limit_status = _event_limit(problem, dyn, phase, t, y, ps, flight.events)
     ps[PS_LENGTH] = limit
-    # The march only brackets the event; the phase is flown once afterwards.
+    # The march only brackets the event; the phase is flown once afterwards. It fires the
+    # events on its way in its own copy of the firings.
     coarse = _bracket_step(problem, p)
+    for i in range(flight.events.shape[0]):
+        copy_into(flight.march_events[i], flight.events[i])
     found, length, rate, stop = _march_to_event(dyn, end, phase, t, y, limit, coarse, ps,
-                                                ws)
+                                                flight.ws, flight.march_events,
+                                                flight.event_g, _depletion_rule(problem, p))
     status = STATUS_RUNNING
     if not found:
         status = stop if stop != STATUS_RUNNING else limit_status
-    return length, rate, coarse, status
+    return found, length, rate, coarse, status
+
+
+@njit(cache=True, inline="always")
+def _fire_at_end(problem, dyn, end, phase, on_event, t, y, ps, flight):
+    """The events a phase's end fires, at its end time ``t`` (``auxes[0]`` the derived
+    quantities there): those with the phase end's own criterion when it ended on it
+    (``on_event``), and the known-time ones due by then. Returns the phase in the
+    configuration they leave."""
+    events = flight.events
+    if not _events_ahead(dyn, events):
+        return phase
+    aux = flight.ws[1][0]
+    table = dyn.events
+    for i in range(table.kind.shape[0]):
+        if (on_event and not _fired(events, i) and table.kind[i] == end.kind
+                and table.value[i] == end.value):
+            _fire(dyn, i, t, aux, events, ps)
+    phase = _configured(dyn, phase, events)
+    return _fire_due(dyn, phase, t, y, ps, events, _depletion_rule(problem, phase.index), aux,
+                     t)
 
 
 @njit(cache=True, inline="always")
 def _fly_point_mass_phase(problem, dyn, phase, t, y, ps, flight, row):
     """Fly an unguided phase with the point-mass model (3DOF or enhanced): its length known
-    or found by the march, flown in its equal steps and, ending at a state event, landed on
-    it from there (bracket: the march's step, never before the phase's start).
+    or found by the march, flown in its equal steps (firing the events met on the way)
+    and, ending at a state event, landed on it from there (bracket: the march's step, never
+    before the phase's start).
 
-    Returns ``(status, phase_status, steps, rows, length)``: how the integration ended
-    (running, impact, diverged), what ended the phase early (running if nothing), the steps
-    flown, the rows recorded and the length flown (s)."""
+    Returns ``(status, phase_status, steps, rows, length, phase)``: how the integration
+    ended (running, impact, diverged, or an element an event lit running dry), what ended
+    the phase early (running if nothing), the steps flown, the rows recorded, the length
+    flown (s) and the phase in the configuration the events left."""
     ws, y_end, rec = flight.ws, flight.y_end, flight.rec
     p = phase.index
     end = _phase_end(problem, p)
     event = _is_event(end)
     rate = 0.0
     coarse = 0.0
+    found = False
     if event:
-        length, rate, coarse, phase_status = _march_length(problem, dyn, phase, end, t, y, ps,
-                                                           ws)
+        found, length, rate, coarse, phase_status = _march_length(problem, dyn, phase, end, t,
+                                                                  y, ps, flight)
     else:
-        length, phase_status = _known_length(problem, p, t, y, ps)
+        length, phase_status = _known_length(problem, dyn, phase, t, y, ps, flight.events)
     steps = _step_count(problem, p, length)
     ps[PS_LENGTH] = length
-    status, done = integrate_phase(dyn, phase, t, y, length, steps, ps, ws, y_end,
-                                   flight.local, rec, row)
-    if event and status == STATUS_RUNNING and phase_status == STATUS_RUNNING and length > 0.0:
-        # Land exactly on the event from the phase's end (a step of ~1e-5 s).
-        length, finite = _land_on_event(dyn, end, phase, t, length, rate, min(coarse, length),
-                                        coarse, ps, ws, y_end, rec, row + steps)
-        if not finite:
-            status = STATUS_DIVERGED
-        elif ws[1][0, AX_ALTITUDE] < IMPACT_ALTITUDE_M:
-            status = STATUS_IMPACT
+    status, _, rows, flown, phase = integrate_phase(
+        dyn, end, phase, t, y, length, steps, ps, ws, y_end, flight.local, rec, row,
+        flight.events, flight.event_g, _depletion_rule(problem, p))
     if status != STATUS_RUNNING:
         # Stopped inside the phase: the flight ends at the last good step.
-        rows = done + (1 if status == STATUS_IMPACT else 0)
-        return status, phase_status, steps, rows, done * length / steps
-    return status, phase_status, steps, steps + 1, length
+        return status, phase_status, steps, rows, flown, phase
+    if found and phase_status == STATUS_RUNNING and length > 0.0:
+        # Land exactly on the event from the phase's end (a step of ~1e-5 s).
+        length, finite = _land_on_event(dyn, end, phase, t, length, rate, min(coarse, length),
+                                        coarse, ps, ws, y_end, rec, row + rows - 1)
+        if not finite:
+            return STATUS_DIVERGED, phase_status, steps, rows - 1, steps * length / steps, phase
+        if ws[1][0, AX_ALTITUDE] < IMPACT_ALTITUDE_M:
+            return STATUS_IMPACT, phase_status, steps, rows, steps * length / steps, phase
+    if phase_status == STATUS_RUNNING:
+        phase = _fire_at_end(problem, dyn, end, phase, found, t + length, y_end, ps, flight)
+    return status, phase_status, steps, rows, length, phase
 
 
 @njit(cache=True, inline="always")
@@ -1070,12 +1613,17 @@ def _fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row):
     """Fly a closed-loop phase with the 6DOF; its end is known when it starts (the
     compiler refuses state events there). Returns what :func:`_fly_point_mass_phase`
     does."""
-    length, phase_status = _known_length(problem, phase.index, t, y, ps)
+    length, phase_status = _known_length(problem, dyn, phase, t, y, ps, flight.events)
     ps[PS_LENGTH] = length
-    status, steps, t_reached = fly_rigid_body_phase(dyn, phase, t, y, length, ps, flight.ws,
-                                                    flight.y_end, flight.local, flight.dstate,
-                                                    flight.rec, row)
-    return status, phase_status, steps, steps + 1, t_reached - t
+    end = _phase_end(problem, phase.index)
+    status, steps, t_reached, phase = fly_rigid_body_phase(
+        dyn, end, phase, t, y, length, ps, flight.ws, flight.y_end, flight.local,
+        flight.dstate, flight.rec, row, flight.events, flight.event_g,
+        _depletion_rule(problem, phase.index))
+    if status == STATUS_RUNNING and phase_status == STATUS_RUNNING:
+        phase = _fire_at_end(problem, dyn, end, phase, False, t_reached, flight.y_end, ps,
+                             flight)
+    return status, phase_status, steps, steps + 1, t_reached - t, phase
 
 
 @njit(cache=True, inline="always")
@@ -1092,13 +1640,14 @@ def _fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row):
     event = _is_event(end)
     limit_status = STATUS_RUNNING
     if event:
-        limit, limit_status = _event_limit(problem, p, t, y, ps)
+        limit, limit_status = _event_limit(problem, dyn, phase, t, y, ps, flight.events)
         phase_status = STATUS_RUNNING
     else:
-        limit, phase_status = _known_length(problem, p, t, y, ps)
+        limit, phase_status = _known_length(problem, dyn, phase, t, y, ps, flight.events)
     ps[PS_LENGTH] = limit
-    status, steps, rows, length, ended, rate = integrate_guided_phase(
-        dyn, end, flight.guidance, phase, t, y, limit, ps, ws, y_end, flight.local, rec, row)
+    status, steps, rows, length, ended, rate, phase = integrate_guided_phase(
+        dyn, end, flight.guidance, phase, t, y, limit, ps, ws, y_end, flight.local, rec, row,
+        flight.events, flight.event_g, _depletion_rule(problem, p))
     if status == STATUS_RUNNING and event:
         if not ended:
             phase_status = limit_status
@@ -1112,7 +1661,10 @@ def _fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row):
                 status = STATUS_DIVERGED
             elif length > 0.0 and ws[1][0, AX_ALTITUDE] < IMPACT_ALTITUDE_M:
                 status = STATUS_IMPACT
-    return status, phase_status, steps, rows, length
+    if status == STATUS_RUNNING and phase_status == STATUS_RUNNING:
+        phase = _fire_at_end(problem, dyn, end, phase, event and ended, t + length, y_end, ps,
+                             flight)
+    return status, phase_status, steps, rows, length, phase
 
 
 @njit(cache=True, inline="always")
@@ -1139,18 +1691,21 @@ def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_t
     local = flight.local
     status = STATUS_RUNNING
     row = 0
-    previous = phase_model(problem, first_phase)
+    previous = _configured(dyn, phase_model(problem, first_phase), flight.events)
     for p in range(first_phase, problem.phases.end_kind.shape[0]):
-        phase = phase_model(problem, p)
+        phase = _configured(dyn, phase_model(problem, p), flight.events)
         _hand_over(problem, dyn, previous, phase, first_phase, t, y, ign0, ps, flight)
-        previous = phase
+        if p == first_phase and _events_ahead(dyn, flight.events):
+            # Known-time events already due where the flight starts (a time_s of 0).
+            phase = _fire_due(dyn, phase, t, y, ps, flight.events, _depletion_rule(problem, p),
+                              flight.ws[1][0], t)
         if phase.law.law == LAW_GUIDED:
             flown = _fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row)
         elif is_rigid_body(dyn, phase):
             flown = _fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row)
         else:
             flown = _fly_point_mass_phase(problem, dyn, phase, t, y, ps, flight, row)
-        integration_status, phase_status, steps, rows, length = flown
+        integration_status, phase_status, steps, rows, length, previous = flown
         row += rows
         _keep_larger(summary, local, SU_MAX_Q, SU_T_MAX_Q)
         _keep_larger(summary, local, SU_MAX_Q_ALPHA, SU_T_MAX_Q_ALPHA)
@@ -1170,17 +1725,19 @@ def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_t
 
 
 @njit(cache=True)
-def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_ps,
+def propagate(problem, y0, t0, first_phase, ign0, events, steps_out, phase_times, phase_ps,
               summary, rec_t, rec_y, rec_aux, rec_phase):
     """Fly the phases from ``first_phase`` on, from state ``y0`` at time ``t0``.
 
     Starting later than phase 0 continues a flight handed over from another model: ``ign0``
-    holds the ignition times of the elements already burning, and the attitude the first
-    phase starts from is the steering record's initial pitch and yaw.
+    holds the ignition times of the elements already burning, ``events`` (one row per
+    mission event, EV_* columns) the events fired before (time NaN: not yet), and the
+    attitude the first phase starts from is the steering record's initial pitch and yaw.
 
     Outputs: ``steps_out[p]`` steps used, ``phase_times[p] = (start, end)``, the phase-start
-    values (ignition times included) of each phase, the placard ``summary`` and, when
-    ``rec_t`` has room, the recorded history. Returns ``(status, t_end, y_end, rows)``.
+    values (ignition times included) of each phase, ``events`` with the firings of this
+    flight, the placard ``summary`` and, when ``rec_t`` has room, the recorded history.
+    Returns ``(status, t_end, y_end, rows)``.
     """
     n_state = y0.shape[0]
     n_ps = PS_IGNITION + problem.layout.n_elements
@@ -1189,7 +1746,8 @@ def propagate(problem, y0, t0, first_phase, ign0, steps_out, phase_times, phase_
     flight = Flight(new_workspace(n_state), np.empty(n_state), np.zeros(SU_SIZE),
                     Recorder(rec_t, rec_y, rec_aux, rec_phase),
                     new_guidance(problem.steering.guidance),  # engaged at the first guided
-                    dstate, np.zeros(n_ps), np.empty(n_state))
+                    dstate, np.zeros(n_ps), np.empty(n_state), events,
+                    np.zeros((events.shape[0], 2)), np.empty_like(events))
     y = y0.copy()
     summary[:] = 0.0
     status, t, row = _fly_phases(problem, flight, first_phase, ign0, t0, y, np.zeros(n_ps),

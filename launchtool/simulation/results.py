@@ -133,6 +133,38 @@ class PhaseRecord:
         return self.end_s - self.start_s
 
 
+@dataclass(frozen=True)
+class EventRecord:
+    """One mission event as flown: when it fired (NaN: it never did) and the free-molecular
+    heating there (the fairing placard)."""
+
+    name: str
+    time_s: float
+    heating_W_m2: float
+
+    @property
+    def fired(self) -> bool:
+        """The event fired in this flight (or before its hand-over)."""
+        return math.isfinite(self.time_s)
+
+
+def event_records(names: Sequence[str], events: np.ndarray) -> tuple[EventRecord, ...]:
+    """The per-event records of the propagator's event output (a row per event)."""
+    return tuple(EventRecord(name, float(events[i, propagator.EV_TIME]),
+                             float(events[i, propagator.EV_HEATING]))
+                 for i, name in enumerate(names))
+
+
+def unfired_events(count: int) -> np.ndarray:
+    """The propagator's event rows of a flight in which no event has fired yet."""
+    return np.full((count, propagator.EV_SIZE), np.nan)
+
+
+def fired_mask(records: Sequence[EventRecord]) -> np.ndarray:
+    """Which events fired, as a boolean array in the mission's order."""
+    return np.array([record.fired for record in records], dtype=bool)
+
+
 def phase_records(names: Sequence[str], phase_times: np.ndarray, steps: np.ndarray,
                   phase_ps: np.ndarray) -> tuple[PhaseRecord, ...]:
     """The per-phase records of the propagator's outputs (``phase_times[p] = (start, end)``,
@@ -160,7 +192,8 @@ class Trajectory:
     propellant: np.ndarray  # final propellant of each element (kg)
     model: str = "3dof"
     history: dict[str, np.ndarray] = field(default_factory=dict)
-    events: list[tuple[str, float]] = field(default_factory=list)
+    events: list[tuple[str, float]] = field(default_factory=list)  # the event table
+    mission_events: tuple[EventRecord, ...] = ()  # each of the mission's ``events:``
 
     @property
     def propellant_margin_kg(self) -> float:
@@ -180,9 +213,14 @@ class Trajectory:
                                 self.info.mission.environment.earth)
 
     def fairing_heating_W_m2(self) -> float:
-        """Free-molecular heating when the placard's fairing is jettisoned (NaN if never)."""
-        fairing = self.info.mission.placards.fairing
-        for record, phase in zip(self.phases, self.info.mission.phases, strict=True):
+        """Free-molecular heating when the placard's fairing is jettisoned, by an event or
+        at a phase's start (NaN if never)."""
+        mission = self.info.mission
+        fairing = mission.placards.fairing
+        for record, event in zip(self.mission_events, mission.events, strict=True):
+            if fairing in event.jettison:
+                return record.heating_W_m2 if record.fired else math.nan
+        for record, phase in zip(self.phases, mission.phases, strict=True):
             if fairing in phase.jettison and record.flown:
                 return record.heating_at_start_W_m2
         return math.nan

@@ -16,7 +16,14 @@ from launchtool.guidance.phase_start import PS_IGNITION
 from launchtool.guidance.steering import LAW_GUIDED, SP_A
 from launchtool.simulation.problem import Problem, ProblemInfo, compile_mission
 from launchtool.simulation.propagator import SU_EVALUATIONS, SU_SIZE, propagate
-from launchtool.simulation.results import Placards, Status, Trajectory, phase_records
+from launchtool.simulation.results import (
+    Placards,
+    Status,
+    Trajectory,
+    event_records,
+    phase_records,
+    unfired_events,
+)
 
 
 def record_capacity(problem: Problem) -> int:
@@ -26,7 +33,9 @@ def record_capacity(problem: Problem) -> int:
     steering = problem.steering
     guided = steering.laws == LAW_GUIDED  # flown in steps of one guidance cycle
     cycles = np.ceil(problem.phases.max_duration_s[guided] / steering.parameters[guided, SP_A])
-    return int(explicit.sum() + sized + cycles.sum() + 2 * len(explicit) + 16)
+    # An event splits a step in two and records two rows where it fires.
+    events = 4 * problem.events.kind.shape[0]
+    return int(explicit.sum() + sized + cycles.sum() + 2 * len(explicit) + 16 + events)
 
 
 def sixdof_record_steps(first: Trajectory, problem: Problem) -> int:
@@ -56,12 +65,14 @@ def sixdof_record_steps(first: Trajectory, problem: Problem) -> int:
 
 @dataclass(frozen=True)
 class Handover:
-    """Where a flight continues: state, time, phase index and ignition times."""
+    """Where a flight continues: state, time, phase index, ignition times and the mission
+    events fired before (the propagator's event rows; None: none has)."""
 
     state: np.ndarray
     time_s: float
     phase: int
     ignition_times: np.ndarray
+    events: np.ndarray | None = None
 
 
 def start_of(problem: Problem) -> Handover:
@@ -91,8 +102,10 @@ def fly(problem: Problem, info: ProblemInfo, record: bool = True,
     rec_aux = np.zeros((capacity, ch.AX_SIZE))
     rec_phase = np.zeros(capacity, dtype=np.int64)
     start = handover or start_of(problem)
+    events = (unfired_events(problem.events.kind.shape[0]) if start.events is None
+              else start.events.copy())
     status, t_end, y_end, rows = propagate(
-        problem, start.state, start.time_s, start.phase, start.ignition_times, steps,
+        problem, start.state, start.time_s, start.phase, start.ignition_times, events, steps,
         phase_times, phase_ps, summary, rec_t, rec_y, rec_aux, rec_phase,
     )
     layout = problem.layout
@@ -102,7 +115,7 @@ def fly(problem: Problem, info: ProblemInfo, record: bool = True,
         phases=phase_records(info.phase_names, phase_times, steps, phase_ps),
         evaluations=int(summary[SU_EVALUATIONS]), info=info,
         propellant=y_end[layout.propellant:layout.propellant + n_elements].copy(),
-        model=model,
+        model=model, mission_events=event_records(info.event_names, events),
     )
     if record:
         trajectory.history = build_history(problem, model, rec_t[:rows], rec_y[:rows],
@@ -138,20 +151,31 @@ def build_history(problem: Problem, model: str, t: np.ndarray, y: np.ndarray, au
 
 
 def build_events(trajectory: Trajectory) -> list[tuple[str, float]]:
-    """Event table: phase starts with what was lit or dropped there, and the end."""
-    events: list[tuple[str, float]] = []
+    """Event table: phase starts with what was lit or dropped there, the mission events
+    that fired with what they did, and the end (in time order; at one time, a phase's
+    start before an event there)."""
+    events: list[tuple[float, int, str]] = []
     mission = trajectory.info.mission
     for record, phase in zip(trajectory.phases, mission.phases, strict=True):
         if not record.flown:
             break
-        start = record.start_s
+        start = float(record.start_s)
         for name in phase.jettison:
-            events.append((f"jettison {name}", float(start)))
+            events.append((start, 0, f"jettison {name}"))
         for name in phase.ignite:
-            events.append((f"ignite {name}", float(start)))
-        events.append((f"start {phase.name}", float(start)))
-    events.append((trajectory.status, trajectory.time_s))
-    return events
+            events.append((start, 0, f"ignite {name}"))
+        events.append((start, 0, f"start {phase.name}"))
+    for fired, event in zip(trajectory.mission_events, mission.events, strict=True):
+        if not fired.fired:
+            continue
+        for verb, names in (("jettison", event.jettison), ("ignite", event.ignite),
+                            ("cut off", event.cutoff)):
+            events.extend((fired.time_s, 1, f"{verb} {name} (event {event.name})")
+                          for name in names)
+    events.sort(key=lambda row: (row[0], row[1]))
+    table = [(name, time) for time, _, name in events]
+    table.append((trajectory.status, trajectory.time_s))
+    return table
 
 
 def prepare(mission_path: Path, steering_path: Path | None = None, model: str = "3dof",
@@ -189,7 +213,14 @@ def handover_at(trajectory: Trajectory, phase: int, problem: Problem
     state[layout.propellant:layout.propellant + layout.n_elements] = (
         h["propellant_remaining"][row])
     record = trajectory.phases[phase]
-    return (Handover(state, float(h["time"][row]), phase, record.ignition_times_s.copy()),
+    time_s = float(h["time"][row])
+    # The events fired before the phase began (at its start, they fired at the previous
+    # phase's end).
+    events = unfired_events(len(trajectory.mission_events))
+    for i, fired in enumerate(trajectory.mission_events):
+        if fired.fired and fired.time_s <= time_s:
+            events[i] = (fired.time_s, fired.heating_W_m2)
+    return (Handover(state, time_s, phase, record.ignition_times_s.copy(), events),
             record.pitch_start_rad, record.yaw_start_rad)
 
 
