@@ -65,11 +65,13 @@ phases:
   - name: core1_with_fairing
     jettison: [srm]
     aero: core
-    end: {heating_below_W_m2: 1135.0}
+    # The fairing goes by its own event (events: below) wherever the flight is. This phase
+    # ends there too, or at core-stage burnout when the heating falls later (in some
+    # winds): then core1_burn lasts no time and the fairing rides into the core2 burn.
+    end: {first_of: [{heating_below_W_m2: 1135.0}, {burnout: core1}]}
     max_duration_s: 200.0
     steering: {law: pitch_rate, rate_deg_s: -0.3262}
   - name: core1_burn
-    jettison: [fairing]
     aero: core
     end: {burnout: core1}
     steps: 60              # vacuum-like flight: 2.7 s steps change the margin < 1 g
@@ -82,6 +84,12 @@ phases:
     max_duration_s: 400.0
     steps: 60              # 3.5 s steps: the margin is converged to < 1 g (step halving)
     steering: {law: pitch_rate, rate_deg_s: 0.1839}
+events:
+  # The fairing is dropped when the free-molecular heating falls below its limit, whatever
+  # stage is burning then (docs/physics_3dof.md, Events).
+  - name: fairing_jettison
+    when: {heating_below_W_m2: 1135.0}
+    jettison: [fairing]
 optimization:
   variables:
     # The kick may be as small as 5 deg: the day's design lofts a weak-wind day's first

@@ -67,11 +67,11 @@ phases:
   - name: core1_with_fairing   # guided from here on: one guidance across three phases
     jettison: [srm]
     aero: core
-    end: {heating_below_W_m2: 1135.0}
+    # The fairing goes by its own event (events: below), whatever stage is burning.
+    end: {first_of: [{heating_below_W_m2: 1135.0}, {burnout: core1}]}
     max_duration_s: 200.0
     steering: {law: guided, cycle_s: 1.0, freeze_s: 8.0, target_from: mission}
   - name: core1_burn
-    jettison: [fairing]
     aero: core
     end: {burnout: core1}
     steering: {law: guided, cycle_s: 1.0, freeze_s: 8.0, target_from: mission}
@@ -83,6 +83,12 @@ phases:
     max_duration_s: 400.0
     # Re-solved every second; the last 8 s fly the last solution (no chatter at cutoff).
     steering: {law: guided, cycle_s: 1.0, freeze_s: 8.0, target_from: mission}
+events:
+  # The fairing is dropped when the free-molecular heating falls below its limit, whatever
+  # stage is burning then (docs/physics_3dof.md, Events).
+  - name: fairing_jettison
+    when: {heating_below_W_m2: 1135.0}
+    jettison: [fairing]
 optimization:
   variables:
     - {name: x1_pitch_over_rate, target: pitch_over.rate_deg_s, lower: 2.0, upper: 5.0}

@@ -442,7 +442,7 @@ def _watched(dyn: Dynamics, end: PhaseEnd, events: np.ndarray, i: int) -> bool:
     """Event ``i`` is a state event not yet fired, looked for in a phase ending at ``end``:
     one with the phase end's own criterion is not (it fires where the phase ends on it)."""
     kind = dyn.events.kind[i]
-    if _fired(events, i) or kind == END_TIME or kind == END_BURNOUT:
+    if _fired(events, i) or kind in (END_TIME, END_BURNOUT):
         return False
     return not (kind == end.kind and dyn.events.value[i] == end.value)
 

@@ -168,10 +168,11 @@ def build_events(trajectory: Trajectory) -> list[tuple[str, float]]:
     for fired, event in zip(trajectory.mission_events, mission.events, strict=True):
         if not fired.fired:
             continue
+        # (Sorted before a phase starting at the same time: it fired as the last ended.)
+        events.append((fired.time_s, -1, f"event {event.name}"))
         for verb, names in (("jettison", event.jettison), ("ignite", event.ignite),
                             ("cut off", event.cutoff)):
-            events.extend((fired.time_s, 1, f"{verb} {name} (event {event.name})")
-                          for name in names)
+            events.extend((fired.time_s, -1, f"{verb} {name}") for name in names)
     events.sort(key=lambda row: (row[0], row[1]))
     table = [(name, time) for time, _, name in events]
     table.append((trajectory.status, trajectory.time_s))
