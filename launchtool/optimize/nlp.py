@@ -22,7 +22,7 @@ from launchtool.config.vehicle import G0_MPS2
 from launchtool.optimize.variables import CaseBuilder, VariableBinding
 from launchtool.simulation.batch import BatchResult, propagate_cases
 from launchtool.simulation.orbit import orbit_conditions
-from launchtool.simulation.problem import Problem, ProblemInfo
+from launchtool.simulation.problem import Problem, ProblemInfo, phase_configuration
 from launchtool.simulation.results import PhaseRecord, Status
 from launchtool.simulation.run import Handover, start_of
 from launchtool.simulation.targets import (
@@ -35,6 +35,7 @@ from launchtool.simulation.targets import (
 
 SIZING_SLACK = 0.8  # a frozen phase may take steps up to 1/0.8 of the mission's step_s
 SCALED_CLIP = 1e3  # tolerances: far violations are compressed smoothly beyond this
+PAST_EMPTY_SLACK_KG = 1e-3  # a tank's rounding residue below empty is not a deficit
 
 
 def soft_clip(values: np.ndarray) -> np.ndarray:
@@ -102,9 +103,13 @@ class TrajectoryNLP:
             self._sized = problem
             # Fix each phase's step count at the initial guess's (phases it never reached
             # keep run-time sizing).
-            steps = self._run(self.x_initial[None]).steps[0]
+            start = self._run(self.x_initial[None])
+            steps = start.steps[0]
             frozen = problem.phases.steps.copy()
-            flown = steps > 0
+            # (A phase of no length there, as a first_of may end it, keeps run-time sizing:
+            # frozen at one step it would be flown so when it grows.)
+            lengths = np.nan_to_num(np.diff(start.phase_times[0], axis=1)[:, 0])
+            flown = (steps > 0) & (lengths > 0.0)
             frozen[flown] = steps[flown]
             self.problem = problem._replace(phases=problem.phases._replace(steps=frozen))
             self.builder = CaseBuilder(self.problem, info, bindings)
@@ -146,9 +151,12 @@ class TrajectoryNLP:
         earth = self.info.mission.environment.earth
         out = []
         fairing = self.placards.fairing
+        mission = self.info.mission
         jettison_phase = next(
-            (p for p, ph in enumerate(self.info.mission.phases) if fairing in ph.jettison), None
+            (p for p, ph in enumerate(mission.phases) if fairing in ph.jettison), None
         )
+        jettison_event = next(
+            (i for i, event in enumerate(mission.events) if fairing in event.jettison), None)
         for k in range(xs.shape[0]):
             status = batch.status(k)
             phases = batch.phases(k, self.info.phase_names)
@@ -158,38 +166,62 @@ class TrajectoryNLP:
             finite = bool(np.all(np.isfinite(y)))
             conditions = orbit_conditions(y[:3], y[3:6], t_end, earth) if finite else {}
             residuals = insertion_residuals(conditions, self.target) if finite else []
+            events = batch.event_records(k, self.info.event_names)
             fairing_heat = math.nan
-            if jettison_phase is not None and ended_in_flight(phases[jettison_phase]):
+            if jettison_event is not None:
+                fairing_heat = events[jettison_event].heating_W_m2
+            elif jettison_phase is not None and ended_in_flight(phases[jettison_phase]):
                 fairing_heat = phases[jettison_phase].heating_at_start_W_m2
             residuals += placard_residuals(placards.max_dynamic_pressure_Pa,
                                            placards.max_q_alpha_Pa_rad,
                                            fairing_heat if math.isfinite(fairing_heat) else 0.0,
                                            self.placards)
-            margin = self.margin_of(status, y, conditions, phases)
+            margin = self.margin_of(status, y, conditions, phases, batch.events[k])
             out.append(Evaluation(status, margin, residuals, conditions, t_end))
         return out
 
     def margin_of(self, status: Status, y: np.ndarray, conditions: dict[str, float],
-                  phases: tuple[PhaseRecord, ...]) -> float:
+                  phases: tuple[PhaseRecord, ...], events: np.ndarray | None = None
+                  ) -> float:
         """Propellant margin; for a final stage that ran dry before cutoff, minus the
         propellant it would have needed for the missing speed (rocket equation), which
         joins the inserted branch continuously at zero margin; a large negative number for
-        flights that ended before the final phase."""
+        flights that ended before the final phase. Under the continuation, an earlier stage
+        that burned on past empty to reach the state event its phase waits for is charged
+        the propellant it did not have. ``events``: the flight's event rows (the
+        configuration of the last phase)."""
         final = self.info.final_elements
         first = self.problem.layout.propellant
-        left = float(sum(y[first + e] for e in final)) if np.all(np.isfinite(y)) else 0.0
+        finite = bool(np.all(np.isfinite(y)))
+        left = float(sum(y[first + e] for e in final)) if finite else 0.0
         loaded = float(sum(self.info.vehicle.elements[e].propellant_mass_kg for e in final))
+        left -= self._burned_past_empty(y) if finite else 0.0
         if status == Status.INSERTED:
             return left
         propulsion = self.problem.propulsion
         last = propulsion.inert_mass_kg.shape[0] - 1
         if status == Status.PROPELLANT_DEPLETED and ended_in_flight(phases[last]) and conditions:
-            mass = float(propulsion.inert_mass_kg[last]) + sum(
-                y[first + e] for e in np.flatnonzero(propulsion.attached[last]))
+            if events is None:
+                inert, attached = (float(propulsion.inert_mass_kg[last]),
+                                   propulsion.attached[last])
+            else:
+                inert, attached = phase_configuration(self.problem, last, events)
+            mass = inert + sum(y[first + e] for e in np.flatnonzero(attached))
             missing = self._missing_speed(conditions)
             return -mass * math.expm1(max(missing, 0.0) / (G0_MPS2 * self.final_isp_s))
         unflown = sum(not ended_in_flight(record) for record in phases[self.handover.phase:])
         return -loaded * (1.0 + unflown)
+
+    def _burned_past_empty(self, y: np.ndarray) -> float:
+        """Propellant the earlier liquid stages burned that they did not have (kg): only
+        the continuation burns past empty (1 g of rounding residue is not counted)."""
+        if not self.problem.integration.burn_past_depletion:
+            return 0.0
+        first = self.problem.layout.propellant
+        final = set(self.info.final_elements)
+        return float(sum(max(0.0, -y[first + e] - PAST_EMPTY_SLACK_KG)
+                         for e, element in enumerate(self.info.vehicle.elements)
+                         if e not in final and element.kind == "liquid"))
 
     def _missing_speed(self, conditions: dict[str, float]) -> float:
         mu = self.info.mission.environment.earth.gravitational_parameter_m3_s2
@@ -235,12 +267,20 @@ def ended_in_flight(record: PhaseRecord) -> bool:
 
 def implied_placards(mission: Mission, first_phase: int = 0) -> set[str]:
     """Placards that every trajectory reaching them meets by construction, kept out of the
-    NLP (reports still check them): the fairing heating when the fairing is jettisoned at
-    the end of a flown phase that ends on heating at or below the placard. Its residual is
+    NLP (reports still check them): the fairing heating when the fairing is jettisoned by
+    an event on heating at or below the placard, or at the end of a flown phase that ends
+    on heating at or below it. Its residual is
     then the event locator's (~1e-12 of the bound, derivatives pure noise), and an
     inequality that is always active with a noise gradient g makes SLSQP's linearisation
     c + g d >= 0 cap the step of every variable that moves the event at ~|c / g| ~ 1e-6."""
     bound = mission.placards.max_fairing_heating_W_m2
+    event = next((event for event in mission.events
+                  if mission.placards.fairing in event.jettison), None)
+    if bound is not None and event is not None:
+        # An event dropping it when the heating falls to the bound or below meets it.
+        threshold = event.when.heating_below_W_m2
+        return ({"fairing_heating_W_m2"} if threshold is not None and threshold <= bound
+                else set())
     phases = mission.phases
     p = next((p for p, ph in enumerate(phases) if mission.placards.fairing in ph.jettison), None)
     if bound is None or p is None or p - 1 < first_phase:

@@ -26,6 +26,7 @@ from launchtool.guidance.enhanced import PitchLoop
 from launchtool.guidance.steering import Steering
 from launchtool.simulation import records
 from launchtool.simulation.phases import EventTable, Integration, PhaseTable, compile_phases
+from launchtool.simulation.propagator import apply_events, dynamics_of
 from launchtool.vehicle.aerodynamics import Aero
 from launchtool.vehicle.mass_properties import MassProperties
 from launchtool.vehicle.propulsion import (
@@ -33,6 +34,7 @@ from launchtool.vehicle.propulsion import (
     Propulsion,
     compile_propulsion,
     element_thrust_and_flow,
+    phase_stack,
 )
 
 
@@ -169,6 +171,17 @@ def compile_problem(
     if mission.launch_site is not None:
         check_liftoff(problem, files[0], mission.launch_site.altitude_m)
     return problem, info
+
+
+def phase_configuration(problem: Problem, p: int, events: np.ndarray
+                        ) -> tuple[float, np.ndarray]:
+    """The inert mass (kg) and the attached elements (bool per element) of phase ``p`` once
+    the events fired in ``events`` (the propagator's event rows: time NaN, not fired) have
+    acted, as the propagator flies it."""
+    stack = apply_events(dynamics_of(problem), phase_stack(problem.propulsion, p), events)
+    attached = np.array([bool((stack.attached >> e) & 1)
+                         for e in range(problem.layout.n_elements)], dtype=bool)
+    return float(stack.inert_mass_kg), attached
 
 
 def compile_mission(loaded: LoadedMission, model: str = "3dof",
