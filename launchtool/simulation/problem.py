@@ -25,7 +25,13 @@ from launchtool.errors import InputError
 from launchtool.guidance.enhanced import PitchLoop
 from launchtool.guidance.steering import Steering
 from launchtool.simulation import records
-from launchtool.simulation.phases import EventTable, Integration, PhaseTable, compile_phases
+from launchtool.simulation.phases import (
+    EventTable,
+    Integration,
+    PhaseSequence,
+    PhaseTable,
+    compile_phases,
+)
 from launchtool.simulation.propagator import apply_events, dynamics_of
 from launchtool.vehicle.aerodynamics import Aero
 from launchtool.vehicle.mass_properties import MassProperties
@@ -73,6 +79,19 @@ class ProblemInfo:
     event_names: list[str] = field(default_factory=list)
     final_elements: list[int] = field(default_factory=list)  # burning at the last phase
     model: str = "3dof"
+
+
+def final_elements(sequence: PhaseSequence) -> list[int]:
+    """The elements whose propellant is the margin: those burning in the last phase as the
+    phases give it, and those an event lights and none drops (an event's burn may reach
+    the last phase whatever the order)."""
+    events = sequence.events
+    lit = int(np.bitwise_or.reduce(events.ignite)) if len(events.ignite) else 0
+    gone = int(np.bitwise_or.reduce(events.jettison)) if len(events.jettison) else 0
+    attached = sequence.attached[-1]
+    return [e for e in range(len(attached))
+            if sequence.burning[-1, e] or ((lit >> e) & 1 and not (gone >> e) & 1
+                                           and attached[e])]
 
 
 def _check_model(mission: Mission, vehicle: Vehicle, model: str, files: tuple[str, str]
@@ -167,7 +186,7 @@ def compile_problem(
         phase_names=[p.name for p in mission.phases],
         item_names=[i.name for i in vehicle.jettison_items],
         event_names=[event.name for event in mission.events],
-        final_elements=[int(e) for e in np.flatnonzero(sequence.burning[-1])], model=model)
+        final_elements=final_elements(sequence), model=model)
     if mission.launch_site is not None:
         check_liftoff(problem, files[0], mission.launch_site.altitude_m)
     return problem, info
