@@ -850,11 +850,14 @@ def _same_burning(burning, a, b, n_elements) -> bool:
 @njit(cache=True, inline="always")
 def _guidance_cycle(dyn: Dynamics, guidance: Guidance, phase: PhaseModel, t: float,
                     y: np.ndarray, ps: np.ndarray, pressure: float,
-                    flows: np.ndarray) -> float:
+                    flows: np.ndarray, events: np.ndarray) -> float:
     """One cycle of the closed-loop guidance at time ``t`` from the vehicle as measured
     there (mass, thrust at the air ``pressure``, mass flow; ``flows`` is scratch): the
     stage table of the burn left, engagement at the first cycle, the solution re-solved.
-    Returns the time to go (s); NaN when nothing burns (the solution is held)."""
+    The later stages leave out what the events have dropped, and the jettison items of the
+    events still to fire (a fairing that goes by event is planned gone by the next stage,
+    as it was when a phase dropped it). Returns the time to go (s); NaN when nothing burns
+    (the solution is held)."""
     layout = dyn.layout
     mass, _, thrust = mass_and_thrust(dyn.propulsion, phase.stack, t, y, layout.propellant,
                                       ps, PS_IGNITION, pressure, flows)
@@ -870,6 +873,9 @@ def _guidance_cycle(dyn: Dynamics, guidance: Guidance, phase: PhaseModel, t: flo
         as_ordered = phase_stack(dyn.propulsion, phase.index)
         removed_kg = as_ordered.inert_mass_kg - phase.stack.inert_mass_kg
         removed = as_ordered.attached & ~phase.stack.attached
+        for i in range(dyn.events.kind.shape[0]):
+            if not _fired(events, i):
+                removed_kg += dyn.events.item_mass_kg[i]
     n_stages = guided_stages(dyn.propulsion, layout, phase.index, t, y, ps, mass, thrust,
                              flow, stage_table, removed_kg, removed)
     passes = CYCLE_PASSES
@@ -983,7 +989,8 @@ def integrate_guided_phase(dyn, end, guidance, phase, t0, y0, limit, ps, ws, y_o
         t_stop, i_stop = _next_stop(dyn, phase, t0, y0, ps, events, rule, True)
     while t < t_cut - 1e-9:
         if not frozen:
-            t_go = _guidance_cycle(dyn, guidance, phase, t, y_out, ps, pressure, stages[Y_B])
+            t_go = _guidance_cycle(dyn, guidance, phase, t, y_out, ps, pressure, stages[Y_B],
+                                   events)
             if insertion and np.isfinite(t_go) and (t_go <= freeze or t_go <= cycle):
                 frozen = True  # hold the solution; cut off at the predicted time
                 t_cut = min(t + max(t_go, 0.0), t_end)
