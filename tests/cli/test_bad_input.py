@@ -71,6 +71,14 @@ MISSION_CASES = {
     "missing_wind_file": (_set(["wind"], "../winds/nope.csv"), ["wind", "not found"]),
     "cannot_lift_off": (_set(["payload_mass_kg"], 900000.0),
                         ["phases[0].ignite", "cannot lift off"]),
+    "event_also_by_a_phase": (_set(["events", 0, "jettison"], ["srm"]),
+                              ["events[0].jettison[0]", "also jettisoned by a phase"]),
+    "event_unknown_item": (_set(["events", 0, "jettison"], ["fairingg"]),
+                           ["events[0].jettison[0]", "not an element or jettison item"]),
+    "first_of_two_state_criteria": (
+        _set(["phases", 7, "end"], {"first_of": [{"heating_below_W_m2": 1135.0},
+                                                 {"altitude_m": 100000.0}]}),
+        ["phases[7].end.first_of[1]", "at most one state criterion"]),
 }
 
 

@@ -12,8 +12,11 @@ import pytest
 import yaml
 
 from launchtool.errors import InputError
+from launchtool.optimize.nlp import TrajectoryNLP
+from launchtool.optimize.variables import bind_variables
 from launchtool.simulation.bindings import apply, bind
-from launchtool.simulation.results import Status, Trajectory
+from launchtool.simulation.problem import phase_configuration
+from launchtool.simulation.results import Status, Trajectory, unfired_events
 from launchtool.simulation.run import attitude_command_history, fly, prepare
 from tests.conftest import MISSIONS
 
@@ -91,6 +94,20 @@ def test_a_time_event_fires_at_its_time_with_its_mass_drop(tmp_path):
     assert ("jettison fairing", 60.3) in flight.events
 
 
+def test_the_configuration_after_events_is_what_the_propagator_flies(tmp_path):
+    """The optimiser's depletion surrogate reads the last phase's mass with the fired
+    events applied: the fairing's mass is gone once its event fired, not before."""
+    mission = write_mission(tmp_path, SMALL, fairing_by_event({"time_s": 60.3}))
+    problem, info, _ = prepare(mission)
+    flight = fly(problem, info, record=False)
+    last = len(flight.phases) - 1
+    before, attached = phase_configuration(problem, last, unfired_events(1))
+    rows = np.array([[e.time_s, e.heating_W_m2] for e in flight.mission_events])
+    after, attached_after = phase_configuration(problem, last, rows)
+    assert before - after == pytest.approx(FAIRING_KG, abs=1e-9)
+    assert list(attached) == list(attached_after) == list(problem.propulsion.attached[last])
+
+
 def test_state_events_are_located_exactly_and_converge_with_the_step(tmp_path):
     """A heating event lands on its threshold; an altitude event on its altitude; halving
     the step moves the event time by the integrator's fourth-order error only."""
@@ -157,6 +174,35 @@ def test_a_first_of_phase_ends_at_its_first_criterion(tmp_path):
     nominal = fly(*prepare(SMALL)[:2], record=False)
     assert late.phases[3].end_s == nominal.phases[3].end_s
     assert late.propellant_margin_kg == nominal.propellant_margin_kg
+
+
+def test_a_phase_that_waits_for_its_heating_past_burnout_is_a_smooth_continuation(tmp_path):
+    """Stage 1 flies on until the heating falls below 30 kW/m^2 (an end without a first_of
+    fallback). With a gentler pitch-over it burns out first: the flight ends depleted, but
+    the optimiser's continuation burns on past empty to the event and charges the margin
+    what it did not have, so the NLP sees the margin run smoothly through the point where
+    the order switches instead of falling off a cliff."""
+    def change(data):
+        data["payload_mass_kg"] = 1200.0
+        turn = data["phases"][3]
+        turn["end"] = {"heating_below_W_m2": 30000.0}
+        turn["max_duration_s"] = 400.0
+        data["phases"].insert(4, {"name": "stage1_rest", "end": {"burnout": "stage1"},
+                                  "steering": {"law": "zero_alpha"}})
+        data["optimization"] = {"variables": [
+            {"name": "kick", "target": "pitch_over.rate_deg_s", "lower": 0.3, "upper": 1.2}]}
+    mission = write_mission(tmp_path, SMALL, change)
+    problem, info, _ = prepare(mission)
+    nlp = TrajectoryNLP(problem, info, bind_variables(info.mission, problem, info),
+                        freeze_steps=False)
+    rates = np.linspace(0.578, 0.598, 41)
+    margins = np.array([e.margin_kg for e in nlp.evaluate(rates[:, None])])
+    flown = [fly(nlp.builder.case(np.array([r])), info, record=False).status for r in rates]
+    # A real flight depletes on one side of the switch (stage 1 runs dry before its event).
+    assert Status.PROPELLANT_DEPLETED in flown and Status.INSERTED in flown
+    slope = np.diff(margins)
+    assert np.all(np.isfinite(margins))
+    assert np.max(np.abs(np.diff(slope))) < 0.2 * np.median(np.abs(slope))
 
 
 def _heavy_with_events(data: dict[str, Any], vehicle: Path) -> None:
