@@ -197,12 +197,22 @@ def test_a_phase_that_waits_for_its_heating_past_burnout_is_a_smooth_continuatio
                         freeze_steps=False)
     rates = np.linspace(0.578, 0.598, 41)
     margins = np.array([e.margin_kg for e in nlp.evaluate(rates[:, None])])
-    flown = [fly(nlp.builder.case(np.array([r])), info, record=False).status for r in rates]
-    # A real flight depletes on one side of the switch (stage 1 runs dry before its event).
-    assert Status.PROPELLANT_DEPLETED in flown and Status.INSERTED in flown
-    slope = np.diff(margins)
-    assert np.all(np.isfinite(margins))
-    assert np.max(np.abs(np.diff(slope))) < 0.2 * np.median(np.abs(slope))
+    binding = bind(info.mission, problem, info, "pitch_over.rate_deg_s", str(mission), "x")
+    flights = [fly(apply(problem, info, [binding], np.array([r])), info, record=False)
+               for r in rates]
+    inserted = np.array([f.status == Status.INSERTED for f in flights])
+    # A real flight depletes on one side of the switch (stage 1 runs dry before its event);
+    # where it inserts, the continuation changes nothing.
+    assert inserted[0] and not inserted[-1]
+    assert all(f.status == Status.PROPELLANT_DEPLETED for f in np.array(flights)[~inserted])
+    np.testing.assert_allclose(margins[inserted],
+                               [f.propellant_margin_kg for f in np.array(flights)[inserted]],
+                               rtol=0, atol=1e-9)
+    # Continuous through the switch: about 1.5 kg a step before it and -9.5 kg after (the
+    # margin peaks where the order switches); a depleted flight's surrogate would be below
+    # minus the stage's load (tonnes).
+    assert np.all(np.abs(np.diff(margins)) < 12.0)
+    assert np.all(margins > 0.0)
 
 
 def _heavy_with_events(data: dict[str, Any], vehicle: Path) -> None:
