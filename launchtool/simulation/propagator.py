@@ -675,6 +675,21 @@ def _events_ahead(dyn: Dynamics, events: np.ndarray) -> bool:
     return False
 
 
+@njit(cache=True, inline="always")
+def _back_to_crossing(dyn, end, phase, events, g, t_prev, span, here, ps, ws, y_out):
+    """A watched event crossed zero over the step just flown from ``stages[Y_A]`` at
+    ``t_prev`` (``span`` s, ``stages[K_A]`` its start's derivative) to ``here``
+    (``stages[K1]`` its derivative): the first crossing located on the step's Hermite
+    interpolant, and the step flown again from its start to there into ``y_out`` (which may
+    be ``here``). Returns ``(i, tau, rate)``."""
+    stages, auxes, work = ws
+    copy_into(stages[Y_B], here)
+    copy_into(stages[K_B], stages[K1])
+    i, tau, rate = _earliest_crossing(dyn, end, phase, events, g, t_prev, span, ps, ws)
+    rk4_step(dyn, phase, t_prev, stages[Y_A], tau, ps, stages, auxes, work, y_out)
+    return i, tau, rate
+
+
 @hot
 def _integrate_phase_with_events(dyn, end, phase, t0, y0, length, n, ps, ws, y_out,
                                  local_summary, rec, rec_start, events, g, rule):
@@ -717,12 +732,9 @@ def _integrate_phase_with_events(dyn, end, phase, t0, y0, length, n, ps, ws, y_o
         derivative(dyn, phase, t, ycur, ps, stages[K1], aux, work, True)
         if watching and _event_values(dyn, end, events, ycur, aux, g) and have_prev:
             # A state event inside the last step: fly that step again, to it.
-            copy_into(stages[Y_B], ycur)
-            copy_into(stages[K_B], stages[K1])
             span = t - t_prev
-            i, tau, rate = _earliest_crossing(dyn, end, phase, events, g, t_prev, span, ps,
-                                              ws)
-            rk4_step(dyn, phase, t_prev, stages[Y_A], tau, ps, stages, auxes, work, y_out)
+            i, tau, rate = _back_to_crossing(dyn, end, phase, events, g, t_prev, span, ycur,
+                                             ps, ws, y_out)
             derivative(dyn, phase, t_prev + tau, y_out, ps, stages[K1], aux, work, True)
             tau, finite = _land_on_event(dyn, _event_end(dyn, end, i), phase, t_prev, tau,
                                          rate, tau, span - tau, ps, ws, y_out, rec, row)
@@ -1086,9 +1098,13 @@ def integrate_phase_6dof(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_s
                          dstate, rec, rec_start, events, g, rule):
     """Integrate a closed-loop phase with the 6DOF: RK4 sub-steps aligned to the flight
     computer's sample clock (the autopilot runs at each sample instant and its gimbal
-    commands are held in between). Events fire on the way as in a guided phase (a
-    sub-step ends at each; a state event is looked for with one more evaluation a
-    sub-step, while one is watched). Returns ``(status, rows_recorded, time_reached,
+    commands are held in between).
+
+    Events fire on the way: a known-time one ends a sub-step there; a state event is looked
+    for at each sub-step start, before the autopilot samples there (the derivative is
+    evaluated anyway), and found to have crossed in the sub-step before, that sub-step is
+    flown again from its start to the crossing on its Hermite interpolant (the gimbal
+    commands it held are still held). Returns ``(status, rows_recorded, time_reached,
     phase)``."""
     stages, auxes, work = ws
     aux = auxes[0]
@@ -1104,56 +1120,83 @@ def integrate_phase_6dof(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_s
     rows = 0
     p = phase.index
     watching = _any_watched(dyn, end, events)
+    have_prev = False  # stages[Y_A], [K_A] and g[:, 0]: the last sub-step's start
+    t_prev, h_prev = t0, 0.0
     t_stop, i_stop = np.inf, NO_STOP
     if _events_ahead(dyn, events):
         t_stop, i_stop = _next_stop(dyn, phase, t0, y0, ps, events, rule, True)
-    while t < t_end - 1e-12:
-        if rigid.autopilot and t >= dstate[DS_NEXT_SAMPLE] - 1e-9:
-            derivative(dyn, phase, t, y_out, ps, stages[K1], aux, work, True)
-            work[W_HELD, 0], work[W_HELD, 1] = autopilot_sample(
-                rigid, dyn.pitch_loop, t, y_out, aux, dstate, scratch)
-            while dstate[DS_NEXT_SAMPLE] <= t + 1e-9:
-                dstate[DS_NEXT_SAMPLE] += period
-        h = min(h_max, t_end - t)
-        if rigid.autopilot:
-            h = min(h, dstate[DS_NEXT_SAMPLE] - t)
-        to_stop = i_stop != NO_STOP and t_stop < t + h - 1e-9
-        if to_stop:
-            h = max(t_stop - t, 0.0)
-        copy_into(ycur, y_out)
-        rk4_step(dyn, phase, t, ycur, h, ps, stages, auxes, work, y_out)
-        _normalise_rigid_body(dyn, y_out)
-        _record(rec, rec_start + rows, t, ycur, aux, p)
-        rows += 1
-        _track_placards(aux, t, local_summary)
-        stop = _step_stop(ycur, y_out, aux)
-        if stop != STATUS_RUNNING:
-            return stop, rows, t + h if stop == STATUS_DIVERGED else t, phase
-        if (rigid.autopilot and aux[AX_DYNAMIC_PRESSURE] > TUMBLE_MIN_Q_PA
-                and aux[AX_ALPHA_TOTAL] > TUMBLE_ALPHA_RAD):
-            return STATUS_TUMBLING, rows, t + h, phase
-        fired = NO_STOP
-        if watching:
-            i, tau = _events_in_step(dyn, end, phase, t, h, ycur, ps, ws, y_out, events, g)
-            if i >= 0:
-                rk4_step(dyn, phase, t, ycur, tau, ps, stages, auxes, work, y_out)
-                _normalise_rigid_body(dyn, y_out)
-                h, fired = tau, i
-        if to_stop and fired == NO_STOP:
-            fired = i_stop
-        t += h
-        if fired != NO_STOP:
-            scratch = auxes[1]
-            derivative(dyn, phase, t, y_out, ps, stages[K_B], scratch, work, True)
-            if fired == DEPLETION_STOP:
+    while True:
+        crossed = False
+        while t < t_end - 1e-12:
+            sampled = rigid.autopilot and t >= dstate[DS_NEXT_SAMPLE] - 1e-9
+            if sampled:
                 derivative(dyn, phase, t, y_out, ps, stages[K1], aux, work, True)
-                _record(rec, rec_start + rows, t, y_out, aux, p)
-                return STATUS_DEPLETED, rows, t, phase
-            _fire(dyn, fired, t, scratch, events, ps)
-            phase = _configured(dyn, phase, events)
-            watching = _any_watched(dyn, end, events)
-            t_stop, i_stop = _next_stop(dyn, phase, t, y_out, ps, events, rule, True)
-    derivative(dyn, phase, t_end, y_out, ps, stages[K1], aux, work, True)
+                if watching and _event_values(dyn, end, events, y_out, aux, g) and have_prev:
+                    crossed = True
+                    break
+                work[W_HELD, 0], work[W_HELD, 1] = autopilot_sample(
+                    rigid, dyn.pitch_loop, t, y_out, aux, dstate, scratch)
+                while dstate[DS_NEXT_SAMPLE] <= t + 1e-9:
+                    dstate[DS_NEXT_SAMPLE] += period
+            h = min(h_max, t_end - t)
+            if rigid.autopilot:
+                h = min(h, dstate[DS_NEXT_SAMPLE] - t)
+            to_stop = i_stop != NO_STOP and t_stop < t + h - 1e-9
+            if to_stop:
+                h = max(t_stop - t, 0.0)
+            copy_into(ycur, y_out)
+            rk4_step(dyn, phase, t, ycur, h, ps, stages, auxes, work, y_out)
+            if (not sampled and watching and _event_values(dyn, end, events, ycur, aux, g)
+                    and have_prev):
+                copy_into(y_out, ycur)  # (the sub-step just flown is thrown away)
+                crossed = True
+                break
+            _normalise_rigid_body(dyn, y_out)
+            _record(rec, rec_start + rows, t, ycur, aux, p)
+            rows += 1
+            _track_placards(aux, t, local_summary)
+            stop = _step_stop(ycur, y_out, aux)
+            if stop != STATUS_RUNNING:
+                return stop, rows, t + h if stop == STATUS_DIVERGED else t, phase
+            if (rigid.autopilot and aux[AX_DYNAMIC_PRESSURE] > TUMBLE_MIN_Q_PA
+                    and aux[AX_ALPHA_TOTAL] > TUMBLE_ALPHA_RAD):
+                return STATUS_TUMBLING, rows, t + h, phase
+            if watching:
+                copy_into(stages[Y_A], ycur)
+                copy_into(stages[K_A], stages[K1])
+                _shift_values(g)
+                have_prev, t_prev, h_prev = True, t, h
+            t += h
+            if to_stop:
+                at_event = auxes[1]
+                derivative(dyn, phase, t, y_out, ps, stages[K_B], at_event, work, True)
+                if i_stop == DEPLETION_STOP:
+                    derivative(dyn, phase, t, y_out, ps, stages[K1], aux, work, True)
+                    _record(rec, rec_start + rows, t, y_out, aux, p)
+                    return STATUS_DEPLETED, rows, t, phase
+                _fire(dyn, i_stop, t, at_event, events, ps)
+                phase = _configured(dyn, phase, events)
+                watching = _any_watched(dyn, end, events)
+                have_prev = False
+                t_stop, i_stop = _next_stop(dyn, phase, t, y_out, ps, events, rule, True)
+        if not crossed:
+            # The end point; an event may have crossed in the last sub-step.
+            derivative(dyn, phase, t_end, y_out, ps, stages[K1], aux, work, True)
+            crossed = watching and _event_values(dyn, end, events, y_out, aux, g) and have_prev
+            if not crossed:
+                break
+        # A state event crossed in the sub-step from t_prev: flown again, to it.
+        i, tau, _ = _back_to_crossing(dyn, end, phase, events, g, t_prev, h_prev, y_out, ps,
+                                      ws, y_out)
+        _normalise_rigid_body(dyn, y_out)
+        t = t_prev + tau
+        at_event = auxes[1]
+        derivative(dyn, phase, t, y_out, ps, stages[K_B], at_event, work, True)
+        _fire(dyn, i, t, at_event, events, ps)
+        phase = _configured(dyn, phase, events)
+        watching = _any_watched(dyn, end, events)
+        have_prev = False
+        t_stop, i_stop = _next_stop(dyn, phase, t, y_out, ps, events, rule, True)
     _record(rec, rec_start + rows, t_end, y_out, aux, p)
     return STATUS_RUNNING, rows, t_end, phase
 
