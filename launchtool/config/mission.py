@@ -597,15 +597,15 @@ class Event(Strict):
     jettison: list[str] = Field(
         default_factory=list,
         description="elements and jettison items that leave when it fires, with any "
-        "propellant left in them (none that a phase jettisons)")
+        "propellant left in them, none that a phase jettisons (default: none)")
     ignite: list[str] = Field(
         default_factory=list,
-        description="elements lit when it fires, after the jettisons (none that a phase "
-        "ignites)")
+        description="elements lit when it fires, after the jettisons, none that a phase "
+        "ignites (default: none)")
     cutoff: list[str] = Field(
         default_factory=list,
-        description="liquid elements whose engines shut down when it fires (for the rest "
-        "of the flight)")
+        description="liquid elements whose engines shut down when it fires, for the rest "
+        "of the flight (default: none)")
 
     @model_validator(mode="after")
     def _does_something(self) -> Event:

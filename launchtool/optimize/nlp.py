@@ -108,7 +108,7 @@ class TrajectoryNLP:
             frozen = problem.phases.steps.copy()
             # (A phase of no length there, as a first_of may end it, keeps run-time sizing:
             # frozen at one step it would be flown so when it grows.)
-            lengths = np.nan_to_num(np.diff(start.phase_times[0], axis=1)[:, 0])
+            lengths = np.nan_to_num([r.duration_s for r in start.phases(0, info.phase_names)])
             flown = (steps > 0) & (lengths > 0.0)
             frozen[flown] = steps[flown]
             self.problem = problem._replace(phases=problem.phases._replace(steps=frozen))

@@ -31,11 +31,13 @@ def test_simulate_and_validate_a_model_wind(mission_copy: Path, tmp_path: Path) 
     result = run_cli_in_process("validate", str(mission))
     assert result.returncode == 0, result.stderr
     assert "January mean" in result.stdout and "RRA Table I T1cap19.txt" in result.stdout
-    # The mission's own steering, tuned in its design wind, runs short in January's mean
-    # (exit status 1: it flew, the file is written) and inserts in calm.
+    # The mission's own steering, tuned in its design wind, falls short in January's mean
+    # (exit status 1: it flew, the file is written) and inserts in calm. (The core burns
+    # out before the heating falls: the fairing rides into the core2 burn, which does not
+    # climb back.)
     result = run_cli_in_process("simulate", str(mission), "--out", str(tmp_path / "m.h5"))
     assert result.returncode == 1, result.stderr
-    assert "did not reach insertion: propellant_depleted" in result.stderr
+    assert "did not reach insertion: impact" in result.stderr
     calm = run_cli_in_process("simulate", str(mission_with(mission_copy, "calm.yaml", wind=None)),
                               "--out", str(tmp_path / "c.h5"))
     assert calm.returncode in (0, 1), calm.stderr
