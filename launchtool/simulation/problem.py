@@ -25,7 +25,14 @@ from launchtool.errors import InputError
 from launchtool.guidance.enhanced import PitchLoop
 from launchtool.guidance.steering import Steering
 from launchtool.simulation import records
-from launchtool.simulation.phases import Integration, PhaseTable, compile_phases
+from launchtool.simulation.phases import (
+    EventTable,
+    Integration,
+    PhaseSequence,
+    PhaseTable,
+    compile_phases,
+)
+from launchtool.simulation.propagator import apply_events, dynamics_of
 from launchtool.vehicle.aerodynamics import Aero
 from launchtool.vehicle.mass_properties import MassProperties
 from launchtool.vehicle.propulsion import (
@@ -33,6 +40,7 @@ from launchtool.vehicle.propulsion import (
     Propulsion,
     compile_propulsion,
     element_thrust_and_flow,
+    phase_stack,
 )
 
 
@@ -51,6 +59,7 @@ class Problem(NamedTuple):
     pitch_loop: PitchLoop
     rigid_body: RigidBody | NoRigidBody  # NoRigidBody: the 6DOF is not compiled at all
     phases: PhaseTable
+    events: EventTable
     integration: Integration
     initial_state: np.ndarray
 
@@ -67,8 +76,22 @@ class ProblemInfo:
     element_names: list[str]
     phase_names: list[str]
     item_names: list[str]
+    event_names: list[str] = field(default_factory=list)
     final_elements: list[int] = field(default_factory=list)  # burning at the last phase
     model: str = "3dof"
+
+
+def final_elements(sequence: PhaseSequence) -> list[int]:
+    """The elements whose propellant is the margin: those burning in the last phase as the
+    phases give it, and those an event lights and none drops (an event's burn may reach
+    the last phase whatever the order)."""
+    events = sequence.events
+    lit = int(np.bitwise_or.reduce(events.ignite)) if len(events.ignite) else 0
+    gone = int(np.bitwise_or.reduce(events.jettison)) if len(events.jettison) else 0
+    attached = sequence.attached[-1]
+    return [e for e in range(len(attached))
+            if sequence.burning[-1, e] or ((lit >> e) & 1 and not (gone >> e) & 1
+                                           and attached[e])]
 
 
 def _check_model(mission: Mission, vehicle: Vehicle, model: str, files: tuple[str, str]
@@ -94,9 +117,9 @@ def _check_model(mission: Mission, vehicle: Vehicle, model: str, files: tuple[st
     if model != "6dof":
         return
     for p, phase in enumerate(mission.phases):
-        if phase.closed_loop and phase.end.kind not in ("time_s", "duration_s", "burnout"):
+        if phase.closed_loop and not phase.end.known_time():
             raise InputError(files[0], f"phases[{p}].end", "a 6DOF closed-loop phase must "
-                             "end on time_s, duration_s or burnout")
+                             "end on time_s, duration_s or burnout (or the first of them)")
     forward = vehicle.autopilot.forward_block if vehicle.autopilot else None
     if forward is not None and forward.domain == "s" and len(forward.denominator) > 1:
         raise InputError(None, "autopilot.forward_block", "the forward (compensator) block "
@@ -156,16 +179,28 @@ def compile_problem(
         records.mass_properties_record(vehicle),
         records.steering_record(mission, frame, theta0, psi0),
         records.pitch_loop_record(mission, autopilot),
-        rigid, sequence.table, integration, y0)
+        rigid, sequence.table, sequence.events, integration, y0)
     info = ProblemInfo(
         mission=mission, vehicle=vehicle, mission_path=mission_path, vehicle_path=vehicle_path,
         wind=wind, element_names=[e.name for e in vehicle.elements],
         phase_names=[p.name for p in mission.phases],
         item_names=[i.name for i in vehicle.jettison_items],
-        final_elements=[int(e) for e in np.flatnonzero(sequence.burning[-1])], model=model)
+        event_names=[event.name for event in mission.events],
+        final_elements=final_elements(sequence), model=model)
     if mission.launch_site is not None:
         check_liftoff(problem, files[0], mission.launch_site.altitude_m)
     return problem, info
+
+
+def phase_configuration(problem: Problem, p: int, events: np.ndarray
+                        ) -> tuple[float, np.ndarray]:
+    """The inert mass (kg) and the attached elements (bool per element) of phase ``p`` once
+    the events fired in ``events`` (the propagator's event rows: time NaN, not fired) have
+    acted, as the propagator flies it."""
+    stack = apply_events(dynamics_of(problem), phase_stack(problem.propulsion, p), events)
+    attached = np.array([bool((stack.attached >> e) & 1)
+                         for e in range(problem.layout.n_elements)], dtype=bool)
+    return float(stack.inert_mass_kg), attached
 
 
 def compile_mission(loaded: LoadedMission, model: str = "3dof",
