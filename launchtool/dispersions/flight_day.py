@@ -15,9 +15,12 @@ flies is a no-go day; a go day flies its design, upper stages guided, in the win
 4. draws the *launch-time* wind: the measured one plus a change over
    ``flight_day.lead_time_h`` (:func:`~launchtool.winds.change.launch_time_profile`) from
    the sample's own stream, ``SeedSequence(seed, spawn_key=(i, 2))``;
-5. flies the day's design in it with the sample's vehicle dispersions, upper stages guided;
-   and, paired on the same vehicle and wind, the seasonal plan (the Guided procedure's
-   flight), whose margin the report sets against the design's.
+5. flies the day's design in it with the sample's vehicle dispersions, upper stages guided,
+   the final stage burning on past an empty tank to the guidance's cutoff, so that a short
+   launch's margin is the propellant it lacked (negative: ``propellant_depleted``, never a
+   success, but a margin the reserve is sized on); and, paired on the same vehicle and
+   wind, the seasonal plan (the Guided procedure's flight), whose margin the report sets
+   against the design's.
 
 The reserve is conditioned on launch (Hanson & Beard): the statistics of the margin, the
 reserve and the placards are over the go samples; the no-go samples count against launch
@@ -187,7 +190,11 @@ class FlightDay(Procedure):
         if values is not None and self.vehicle:
             case = apply(case, self.info, [self.inputs[k].binding for k in self.vehicle],
                          values[self.vehicle])
-        return case._replace(wind=wind_record(wind))
+        # The final stage burns on past an empty tank to the guidance's cutoff: a short
+        # launch's margin is the propellant it lacked (negative, status
+        # propellant_depleted), which the reserve is sized on, as open_loop measures it.
+        return case._replace(wind=wind_record(wind), integration=case.integration._replace(
+            burn_past_depletion=True))
 
     def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
         """Design the day, then fly the design (and the plan) in the wind at launch."""
