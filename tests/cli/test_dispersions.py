@@ -355,7 +355,8 @@ def test_readme_states_the_current_dispersion_figures(sample_run) -> None:
     code's (within 1 kg and 1 sample; the README prints 0.1 kg)."""
     result, _ = sample_run
     readme = (REPO / "README.md").read_text(encoding="utf-8")
-    command = "$ launchtool dispersions missions/heavy_185km.yaml --samples 200 --seed 7"
+    command = ("$ launchtool dispersions missions/heavy_185km.yaml --procedure retarget "
+               "--samples 200 --seed 7")
     readme = readme[readme.index(command):]  # its output, after the default command's
     pattern = (r"propellant margin: nominal ([0-9.]+) kg, mean ([0-9.]+) kg, std ([0-9.]+) kg")
     import re
