@@ -72,6 +72,7 @@ from launchtool.optimize.day_of_launch import (
     NoGoReason,
     verdict_code,
 )
+from launchtool.outputs.resources import check_fits
 from launchtool.simulation.results import Status
 from launchtool.simulation.run import Trajectory, fly
 from launchtool.winds.model import MONTH_LABELS, WindModel, read_models
@@ -292,6 +293,11 @@ def run_availability(inputs: AvailabilityInputs, settings: AvailabilitySettings,
     ``workers`` processes)."""
     begin = time.perf_counter()
     check_executor(scheduler, workers)
+    # Resources before work: every draw's row (8 bytes a column, with the run's index and
+    # seed) kept twice (the chunks, then availability.h5), the table held 4 times.
+    columns = len(DRAW_UNITS) + 2
+    check_fits(f"{settings.draws} draws", out_dir, 2.0 * 8 * columns * settings.draws,
+               4.0 * 8 * columns * settings.draws)
     dispersion = inputs.dispersion
     design = DesignSettings.of(dispersion.dispersion.flight_day)
     plan = make_plan(dispersion, "3dof", out_dir,

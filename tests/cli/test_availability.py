@@ -181,7 +181,11 @@ def test_resume_after_kill_gives_the_uninterrupted_files(plan: Path, serial: Pat
 
 
 @pytest.mark.slow
-def test_ctrl_c_keeps_the_chunks_and_resume_finishes(plan: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_keeps_the_chunks_and_resume_finishes(plan: Path, tmp_path: Path,
+                                                    signum: int) -> None:
+    """Ctrl-C or SIGTERM: exit 130, one line, the committed chunks kept, nothing under a
+    final name; --resume finishes."""
     out = tmp_path / "interrupted"
     arguments = ["availability", str(HEAVY), "--months", "1", "--samples", "30", "--seed",
                  str(SEED), "--steering", str(plan), "--workers", "1", "--out", str(out)]
@@ -190,7 +194,7 @@ def test_ctrl_c_keeps_the_chunks_and_resume_finishes(plan: Path, tmp_path: Path)
                                text=True)
     await_true(lambda: any((out / ".chunks").glob("chunk_*.npz")), "a committed chunk",
                process)
-    process.send_signal(signal.SIGINT)
+    process.send_signal(signum)
     _, err = process.communicate(timeout=AWAIT_S)
     assert process.returncode == 130, err
     lines = [line for line in err.strip().splitlines() if line.startswith("error")]

@@ -61,3 +61,13 @@ def test_a_long_run_says_its_estimate_first(plan: Path, tmp_path: Path, monkeypa
     assert len(line) == 1, result.stderr
     assert "on 1 worker(s), from the undispersed sample's" in line[0]
     assert "of disk" in line[0]
+
+
+def test_availability_checks_its_draws_first(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    result = run_cli_in_process("availability", str(HEAVY), "--samples", "100000000000000",
+                                "--months", "1-12", "--out", str(out))
+    assert result.returncode == 2, result.stderr
+    line = result.stderr.strip()
+    assert line.startswith("error: --samples: 1200000000000000 draws needs up to "), line
+    assert "of disk in" in line and not out.exists()
