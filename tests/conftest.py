@@ -54,6 +54,21 @@ def compiled_core() -> None:
     fly(*prepare(mission, model="6dof", command=command)[:2], record=False, model="6dof")
 
 
+def one_start_plan(folder: Path) -> Path:
+    """A converged plan of the sample mission in its planning wind (one optimiser start:
+    the tests need a plan that flies, not the best one), as a steering file of its own,
+    out of its run folder, in ``folder``."""
+    from launchtool.dispersions.inputs import load_inputs
+    from launchtool.optimize.run import run_optimize
+
+    outcome = run_optimize(load_inputs(MISSIONS / "heavy_185km.yaml", None, None).planning,
+                           folder / "optimize", starts=1)
+    assert outcome.converged
+    steering = folder / "plan.yaml"
+    shutil.copy(outcome.steering_path, steering)
+    return steering
+
+
 def run_cli(*args: str, cwd: Path = REPO, timeout_s: float = 1200
             ) -> subprocess.CompletedProcess[str]:
     """Run the command line the way a user would, in a separate process."""

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -29,7 +28,16 @@ from launchtool.dispersions.inputs import load_inputs
 from launchtool.dispersions.worker import one_blas_thread
 from launchtool.optimize.day_of_launch import DayDesign, DayOfLaunchDesigner, DesignSettings
 from launchtool.winds.model import load_model, write_models
-from tests.conftest import AWAIT_S, MISSIONS, REPO, WINDS, await_true, run_cli, run_cli_in_process
+from tests.conftest import (
+    AWAIT_S,
+    MISSIONS,
+    REPO,
+    WINDS,
+    await_true,
+    one_start_plan,
+    run_cli,
+    run_cli_in_process,
+)
 from tests.winds_support import CAPE_MODEL, refused
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
@@ -41,15 +49,7 @@ SAMPLES = 8  # a month: 16 draws, two chunks (10 and 6)
 def plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A converged plan of the sample mission in its plan wind (one start), as a steering
     file of its own."""
-    from launchtool.optimize.run import run_optimize
-
-    folder = tmp_path_factory.mktemp("availability_plan")
-    outcome = run_optimize(load_inputs(HEAVY, None, None).planning, folder / "optimize",
-                           starts=1)
-    assert outcome.converged
-    steering = folder / "plan.yaml"  # out of its run folder: a file of its own
-    shutil.copy(outcome.steering_path, steering)
-    return steering
+    return one_start_plan(tmp_path_factory.mktemp("availability_plan"))
 
 
 def _arguments(plan: Path, seed: int = SEED) -> list[str]:

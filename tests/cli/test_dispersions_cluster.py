@@ -37,6 +37,7 @@ from tests.conftest import (
     MISSIONS,
     REPO,
     await_true,
+    one_start_plan,
     run_cli,
     run_cli_in_process,
 )
@@ -48,15 +49,7 @@ SAMPLES = 60  # retarget: 6 chunks of 10, so both workers fly and a kill lands m
 @pytest.fixture(scope="module")
 def plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A converged plan of the sample mission in its planning wind (one start)."""
-    from launchtool.optimize.run import run_optimize
-
-    folder = tmp_path_factory.mktemp("plan")
-    outcome = run_optimize(load_inputs(HEAVY, None, None).planning, folder / "optimize",
-                           starts=1)
-    assert outcome.converged
-    steering = folder / "plan.yaml"  # out of its run folder: a file of its own
-    shutil.copy(outcome.steering_path, steering)
-    return steering
+    return one_start_plan(tmp_path_factory.mktemp("plan"))
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -22,11 +21,19 @@ import h5py
 import numpy as np
 import pytest
 
-from launchtool.dispersions.inputs import load_inputs
 from launchtool.dispersions.statistics import exceedance, flight_performance_reserve
 from launchtool.optimize.day_of_launch import VERDICTS
 from launchtool.simulation.results import Status
-from tests.conftest import AWAIT_S, MISSIONS, REPO, WINDS, await_true, run_cli, run_cli_in_process
+from tests.conftest import (
+    AWAIT_S,
+    MISSIONS,
+    REPO,
+    WINDS,
+    await_true,
+    one_start_plan,
+    run_cli,
+    run_cli_in_process,
+)
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 SAMPLES = 16  # 4 chunks of 4
@@ -35,15 +42,7 @@ Q_ALPHA_LIMIT = 1745.0
 
 @pytest.fixture(scope="module")
 def plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from launchtool.optimize.run import run_optimize
-
-    folder = tmp_path_factory.mktemp("plan")
-    outcome = run_optimize(load_inputs(HEAVY, None, None).planning, folder / "optimize",
-                           starts=1)
-    assert outcome.converged
-    steering = folder / "plan.yaml"
-    shutil.copy(outcome.steering_path, steering)
-    return steering
+    return one_start_plan(tmp_path_factory.mktemp("plan"))
 
 
 def _arguments(plan: Path) -> list[str]:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -19,23 +18,15 @@ from pathlib import Path
 
 import pytest
 
-from launchtool.dispersions.inputs import load_inputs
 from launchtool.outputs.folder_lock import folder_lock, lock_path
-from tests.conftest import AWAIT_S, MISSIONS, REPO, await_true, run_cli
+from tests.conftest import AWAIT_S, MISSIONS, REPO, await_true, one_start_plan, run_cli
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 
 
 @pytest.fixture(scope="module")
 def plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from launchtool.optimize.run import run_optimize
-
-    folder = tmp_path_factory.mktemp("plan")
-    outcome = run_optimize(load_inputs(HEAVY, None, None).planning, folder / "optimize",
-                           starts=1)
-    steering = folder / "plan.yaml"
-    shutil.copy(outcome.steering_path, steering)
-    return steering
+    return one_start_plan(tmp_path_factory.mktemp("plan"))
 
 
 def _arguments(plan: Path, out: Path, seed: int = 5) -> list[str]:

@@ -5,29 +5,20 @@ run says its estimate on its first progress line."""
 from __future__ import annotations
 
 import re
-import shutil
 from pathlib import Path
 
 import pytest
 
 import launchtool.dispersions.run as dispersions_run
-from launchtool.dispersions.inputs import load_inputs
 from launchtool.outputs.resources import free_disk_bytes, human_bytes
-from tests.conftest import MISSIONS, run_cli_in_process
+from tests.conftest import MISSIONS, one_start_plan, run_cli_in_process
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 
 
 @pytest.fixture(scope="module")
 def plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from launchtool.optimize.run import run_optimize
-
-    folder = tmp_path_factory.mktemp("plan")
-    outcome = run_optimize(load_inputs(HEAVY, None, None).planning, folder / "optimize",
-                           starts=1)
-    steering = folder / "plan.yaml"
-    shutil.copy(outcome.steering_path, steering)
-    return steering
+    return one_start_plan(tmp_path_factory.mktemp("plan"))
 
 
 def test_a_sample_count_no_disk_holds_is_refused_before_work(tmp_path: Path) -> None:
