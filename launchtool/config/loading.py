@@ -173,19 +173,26 @@ InputLoader.add_implicit_resolver("tag:yaml.org,2002:float", EXPONENT_FLOAT,
 # --- files ------------------------------------------------------------------------------
 
 
-def max_file_bytes() -> int:
-    """The size limit of an input file: ``LAUNCHTOOL_MAX_FILE_BYTES`` or 10 MB."""
-    raw = os.environ.get(MAX_FILE_BYTES_VARIABLE)
+def byte_limit(variable: str, default: int) -> int:
+    """A size limit an environment variable may set (a positive whole number of bytes,
+    ``_`` allowed between digits), else ``default``; a bad value is an InputError naming
+    the variable."""
+    raw = os.environ.get(variable)
     if raw is None or not raw.strip():
-        return DEFAULT_MAX_FILE_BYTES
+        return default
     try:
         limit = int(raw.strip().replace("_", ""))
     except ValueError:
         limit = 0
     if limit <= 0:
-        raise InputError(None, MAX_FILE_BYTES_VARIABLE,
+        raise InputError(None, variable,
                          f"must be a positive whole number of bytes, got {raw!r}")
     return limit
+
+
+def max_file_bytes() -> int:
+    """The size limit of an input file: ``LAUNCHTOOL_MAX_FILE_BYTES`` or 10 MB."""
+    return byte_limit(MAX_FILE_BYTES_VARIABLE, DEFAULT_MAX_FILE_BYTES)
 
 
 def file_problem(path: Path) -> str | None:

@@ -108,6 +108,12 @@ def check_executor(scheduler: str | None, workers: int | None) -> None:
     check_scheduler(scheduler)
 
 
+def local_workers(workers: int | None, chunks: int) -> int:
+    """The local pool's size: ``workers`` (default: every core), never more than the
+    ``chunks`` to fly."""
+    return min(workers or os.cpu_count() or 1, max(1, chunks))
+
+
 def executor_for(scheduler: str | None, workers: int | None, chunks: int,
                  log: Callable[[str], None] | None = None) -> Executor:
     """The Dask cluster ``scheduler`` names, else the local pool of ``workers`` processes
@@ -116,7 +122,7 @@ def executor_for(scheduler: str | None, workers: int | None, chunks: int,
         from launchtool.dispersions.cluster import DaskExecutor  # Dask's import: not flying
 
         return DaskExecutor(scheduler, log)
-    return local_executor(min(workers or os.cpu_count() or 1, max(1, chunks)))
+    return local_executor(local_workers(workers, chunks))
 
 
 def open_store(out_dir: Path, digest: str, resume: bool) -> ChunkStore:

@@ -30,7 +30,7 @@ availability (:func:`availability`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -220,11 +220,10 @@ class FlightDay(Procedure):
         flight = self._fly(self.launched_case(values, wind, verdict))
         launched = measured(flight, self.info.mission.target)
         last = flight.phases[-1]
-        result = FlightDayResult(
-            **{name: getattr(launched, name) for name in SampleResult.__dataclass_fields__},
-            go=True, design_margin_kg=verdict.margin_kg, **paired)
-        result = replace(result, trajectories=verdict.trajectories + 2,
-                         guidance_converged=last.guidance_converged if last.flown else None)
+        result = FlightDayResult(**{**vars(launched), "trajectories": verdict.trajectories + 2,
+                                    "guidance_converged": last.guidance_converged
+                                    if last.flown else None},
+                                 go=True, design_margin_kg=verdict.margin_kg, **paired)
         return SampleFlight(result, flight)
 
     def _fly(self, case: Problem) -> Trajectory:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
@@ -32,6 +31,7 @@ from launchtool.dispersions.executor import (
     executor_for,
     fly_and_commit,
     input_hash,
+    local_workers,
     open_store,
     split,
 )
@@ -360,7 +360,7 @@ def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Pa
     disk, _ = check_resources(settings, out_dir, job.flyer)
     executor = executor_for(scheduler, workers, len(todo), log)
     if log is not None and todo:
-        pool = 1 if scheduler is not None else min(workers or os.cpu_count() or 1, len(todo))
+        pool = 1 if scheduler is not None else local_workers(workers, len(todo))
         _log_estimate(log, sum(len(v) for v in todo.values()), job, pool, disk,
                       scheduler is not None)
     start = time.perf_counter()  # fan-out: the workers' start (or set-up) is counted

@@ -27,6 +27,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from launchtool.errors import InputError
+from launchtool.outputs.safety import process_alive
 
 try:
     import fcntl
@@ -61,18 +62,6 @@ def _holder(descriptor: int) -> dict[str, object]:
     except ValueError:
         return {}
     return record if isinstance(record, dict) else {}
-
-
-def _alive(pid: object) -> bool:
-    if not isinstance(pid, int) or pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def _describe(record: dict[str, object]) -> str:
@@ -119,7 +108,7 @@ def folder_lock(folder: Path, command: str,
         if previous.get("pid") not in (None, os.getpid()) and notice is not None:
             # The flock is free, so its holder has ended; its record says it did not end
             # cleanly (a clean end clears it): killed, or the machine went down.
-            state = ("is no longer running" if not _alive(previous.get("pid"))
+            state = ("is no longer running" if not process_alive(previous.get("pid"))
                      else "ended (its pid is now another process's)")
             notice(f"took over the stale lock of {folder}: {_describe(previous)} {state} "
                    "without releasing it; its run did not finish")

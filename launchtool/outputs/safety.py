@@ -259,10 +259,9 @@ def probe_folder(folder: Path, output: Path | None = None) -> None:
                 path.rmdir()
 
 
-def _alive(pid: int) -> bool:
-    """Whether process ``pid`` exists (ours counts as dead: nothing of this process is
-    being written when a run starts)."""
-    if pid <= 0 or pid == os.getpid():
+def process_alive(pid: object) -> bool:
+    """Whether process ``pid`` exists (another user's counts as alive)."""
+    if not isinstance(pid, int) or pid <= 0:
         return False
     try:
         os.kill(pid, 0)
@@ -273,6 +272,12 @@ def _alive(pid: int) -> bool:
     except (OSError, OverflowError):
         return False
     return True
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists (ours counts as dead: nothing of this process is
+    being written when a run starts)."""
+    return pid != os.getpid() and process_alive(pid)
 
 
 def remove_stale_temporaries(folder: Path, name: str | None = None) -> list[Path]:

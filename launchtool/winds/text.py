@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import gzip
 import lzma
-import os
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import BinaryIO
 
-from launchtool.config.loading import NOT_FOUND, file_problem
+from launchtool.config.loading import NOT_FOUND, byte_limit, file_problem
 from launchtool.errors import InputError
 
 XZ_MAGIC = b"\xfd7zXZ\x00"
@@ -63,17 +62,7 @@ MAX_DATA_BYTES_VARIABLE = "LAUNCHTOOL_MAX_DATA_BYTES"
 def max_data_bytes() -> int:
     """The most text a data file may hold, decompressed: ``LAUNCHTOOL_MAX_DATA_BYTES`` or
     2 GB."""
-    raw = os.environ.get(MAX_DATA_BYTES_VARIABLE, "").strip()
-    if not raw:
-        return DEFAULT_MAX_DATA_BYTES
-    try:
-        limit = int(raw.replace("_", ""))
-    except ValueError:
-        limit = 0
-    if limit <= 0:
-        raise InputError(None, MAX_DATA_BYTES_VARIABLE,
-                         f"must be a positive whole number of bytes, got {raw!r}")
-    return limit
+    return byte_limit(MAX_DATA_BYTES_VARIABLE, DEFAULT_MAX_DATA_BYTES)
 
 
 def _too_much(path: Path, limit: int, compressed: bool) -> InputError:
