@@ -71,3 +71,25 @@ def test_gto_by_orbital_elements_converges_in_both_aero_forms(tmp_path: Path) ->
     vehicle = outcomes["body_axis"].final.info.vehicle
     sets = {aero.name: aero for aero in vehicle.aerodynamics}
     assert extra_drag_dv_mps(outcomes["body_axis"], sets) > 1.0
+
+
+@pytest.mark.slow
+def test_gto_with_the_fairing_dropped_at_a_phase_end_converges(tmp_path: Path) -> None:
+    """The issue's failure case as its mission was written then: gto_point_mass.yaml with
+    the fairing dropped at the end of a phase ending on heating below 1135 W/m^2
+    (core_with_fairing), not by a mission-level event. From the same guess it converges to
+    an insertion on every element, the fairing dropped while the core still burns (the
+    phase order held: core_alone has a length), with first-order optimality below 1e-4."""
+    outcome = run_optimize(VALIDATION / "gto_point_mass_phase_fairing.yaml", tmp_path)
+    result = outcome.result
+    assert outcome.converged, result.message
+    assert result.evaluation.status == "inserted"
+    assert result.optimality < 1e-4
+    for residual in outcome.residuals:
+        if residual.kind == "eq":
+            assert abs(residual.error) <= residual.tolerance, residual.name
+    names = [phase.name for phase in outcome.final.phases]
+    fairing, core = (outcome.final.phases[names.index(name)]
+                     for name in ("core_with_fairing", "core_alone"))
+    assert fairing.end_s == core.start_s
+    assert core.duration_s > 0.0
