@@ -187,3 +187,33 @@ def test_sample_q_alpha_placard_is_a_structural_limit_and_is_checked() -> None:
     steep.steering.parameters[2, 0] = math.radians(5.0)  # pitch_over rate at its bound
     residual = {r.name: r for r in trajectory_residuals(fly(steep, info, record=False))}
     assert not residual["max_q_alpha_Pa_rad"].satisfied
+
+
+def test_gto_upper_stage_steering_meets_orbital_elements(tmp_path: Path) -> None:
+    """The fast tier's orbital-element check (the full one, 40 variables in both aero forms:
+    tests/validation/test_optimize_gto.py): missions/validation/gto_point_mass_phase_fairing
+    .yaml with the first-stage nodes fixed at their guess and the 13 upper-stage pitch and
+    yaw nodes and the azimuth free. From the guess, which misses inclination, eccentricity,
+    RAAN and argument of perigee, the restoration and SLSQP meet every element within
+    tolerance, inserted, with first-order optimality below 1e-4."""
+    from dataclasses import replace
+
+    from launchtool.config.files import load_mission
+    from launchtool.optimize.run import run_optimize
+
+    loaded = load_mission(MISSIONS / "validation" / "gto_point_mass_phase_fairing.yaml")
+    settings = loaded.mission.optimization
+    assert settings is not None
+    variables = [v.model_copy(update={"optimize": v.name.startswith(("upper_burn", "azimuth"))})
+                 for v in settings.variables]
+    assert sum(v.optimize for v in variables) == 13
+    mission = loaded.mission.model_copy(
+        update={"optimization": settings.model_copy(update={"variables": variables})})
+    outcome = run_optimize(replace(loaded, mission=mission), tmp_path)
+    assert outcome.converged, outcome.result.message
+    assert outcome.result.evaluation.status == "inserted"
+    assert outcome.result.optimality < 1e-4
+    equalities = [r for r in outcome.residuals if r.kind == "eq"]
+    assert len(equalities) == 4
+    for residual in equalities:
+        assert abs(residual.error) <= residual.tolerance, residual.name
