@@ -53,9 +53,12 @@ from launchtool.dispersions.statistics import (
     insertion_error_summary,
 )
 from launchtool.errors import InputError
-from launchtool.optimize.driver import solve_locally, worst_violation
+from launchtool.optimize.driver import OptimizationResult, solve_locally
 from launchtool.optimize.upper_stage import (
+    UpperStageStart,
+    feasible,
     first_open_phase,
+    replan_by_continuation,
     upper_stage_nlp,
     with_guided_upper_stage,
 )
@@ -240,15 +243,37 @@ class OpenLoop(Procedure):
         return ["insertion_scatter.png"]
 
 
+@dataclass(frozen=True)
+class RetargetResult(SampleResult):
+    """A retarget sample: beside the shared columns, whether its re-plan held the
+    placards (None: no re-plan, or none converged)."""
+
+    placards_held: bool | None = None
+
+    def row(self) -> dict[str, float]:
+        """The shared columns and :attr:`Retarget.columns`."""
+        held = self.placards_held
+        return {**super().row(),
+                "replan_placards_held": math.nan if held is None else float(held)}
+
+
 @register
 class Retarget(Procedure):
     """The first stage on the plan, the upper stage re-optimised from its hand-over."""
 
     name = "retarget"
     description = ("every sample flies its first stage on the nominal steering, then its "
-                   "upper-stage steering is re-optimised (3DOF, warm-started from the plan) "
-                   "from its own hand-over, maximising the margin subject to the target")
-    success = TO_TARGET
+                   "upper-stage steering is re-optimised (3DOF, warm-started from the plan, "
+                   "or reached by continuation from the plan's own hand-over when that does "
+                   "not converge) from its own hand-over, maximising the margin subject to "
+                   "the target and the placards")
+    success = SuccessRule("inserted with propellant left, every target condition within "
+                          "tolerance and the re-plan within the placards", requires_target=True,
+                          requires_column="replan_placards_held")
+    # 1: the re-plan met the target within the placards; 0: only beyond one (the placards
+    # left out of its NLP); NaN: no re-plan (the flight ended before the hand-over) or none
+    # converged.
+    columns = {"replan_placards_held": "1"}
 
     def __init__(self, plan: LoadedMission, model: str, inputs: DispersionInputs,
                  seed: int) -> None:
@@ -268,6 +293,13 @@ class Retarget(Procedure):
         self.settings = mission.optimization.optimizer.model_copy(update={
             "tolerance": retarget.tolerance, "max_iterations": retarget.max_iterations,
             "starts": 1})
+        # Where the undispersed plan hands over: the plan's values are its upper stage's
+        # optimum there, the known end of every sample's continuation.
+        self.plan_start: UpperStageStart | None = None
+        nominal = self.fly_plan(None)
+        if np.any(nominal.history["phase"] == self.handover_phase):
+            self.plan_start = UpperStageStart.of(nominal, self.handover_phase,
+                                                 self.upper_problem)
 
     def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
         """The first stage on the plan; the upper stage re-planned from wherever it hands
@@ -276,27 +308,68 @@ class Retarget(Procedure):
         result = measured(flight, self.info.mission.target)
         if np.any(flight.history["phase"] == self.handover_phase):
             result = self._retarget(values, flight, result)
-        return SampleFlight(result, flight)
+        return SampleFlight(RetargetResult(**vars(result)) if not isinstance(
+            result, RetargetResult) else result, flight)
 
     def _retarget(self, values: np.ndarray | None, flight: Trajectory, result: SampleResult
-                  ) -> SampleResult:
-        """Re-solve the upper stage from this sample's hand-over (its own vehicle)."""
+                  ) -> RetargetResult:
+        """Re-solve the upper stage from this sample's hand-over (its own vehicle): from
+        the plan's values, and, when that does not converge with propellant left, by
+        continuation from the plan's own hand-over (the better of the two re-plans that
+        hold the placards, else one that meets the target beyond them)."""
         upper = self.upper_problem if values is None else apply_inputs(
             self.upper_problem, self.upper_info, self.upper_inputs, values)
         nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, {})
         solved = solve_locally(nlp, self.settings)
+        iterations, held = solved.iterations, True
+        if self.plan_start is not None and not (feasible(solved)
+                                                and solved.evaluation.margin_kg >= 0.0):
+            replan = replan_by_continuation(
+                upper, self.upper_info, self.handover_phase, self.plan_start, nlp.x_initial,
+                UpperStageStart.of(flight, self.handover_phase, upper), self.settings,
+                nlp.counters)
+            if replan is not None:
+                iterations += replan.iterations
+                if replan.fraction >= 1.0 and _better(replan.result, replan.placards_held,
+                                                      solved):
+                    solved, held = replan.result, replan.placards_held
         evaluation = solved.evaluation
-        result = replace(result, retarget_iterations=solved.iterations,
+        result = RetargetResult(**vars(result), placards_held=None)
+        result = replace(result, retarget_iterations=iterations,
                          trajectories=1 + nlp.counters.trajectories)
-        if not (solved.success and evaluation.status == Status.INSERTED
-                and worst_violation(evaluation) <= 1.0):
+        if not feasible(solved, placards=held):
             return replace(result, status=Status.NOT_CONVERGED, propellant_margin_kg=math.nan,
                            target_met=False)
         margin = evaluation.margin_kg
         return replace(result, status=short_or_inserted(margin), propellant_margin_kg=margin,
                        insertion=Insertion.of(evaluation.conditions, evaluation.time_s),
                        target_met=(target_met(evaluation.conditions, self.info.mission.target)
-                                   and not margin < 0.0))
+                                   and not margin < 0.0),
+                       placards_held=held)
+
+    def report_blocks(self, table: Table) -> dict[str, Any]:
+        """How many re-plans met the target only beyond a placard."""
+        held = table["replan_placards_held"]
+        return {"retarget_replans": {"within_placards": int(np.sum(held == 1.0)),
+                                     "beyond_placards": int(np.sum(held == 0.0))}}
+
+    def markdown(self, document: dict[str, Any]) -> ProcedureMarkdown:
+        """The re-plans beyond the placards, after the status counts."""
+        counts = document["retarget_replans"]
+        return ProcedureMarkdown(after_counts=[
+            f"Re-plans: {counts['within_placards']} within the placards, "
+            f"{counts['beyond_placards']} that meet the target only beyond a placard "
+            "(`replan_placards_held` 0: the upper stage must climb out of the air at a large "
+            "angle of attack; their flights are counted by status, not as successes).", ""])
+
+
+def _better(candidate: OptimizationResult, held: bool, incumbent: OptimizationResult
+            ) -> bool:
+    """A continuation's re-plan replaces the warm-started one: that did not converge, or
+    this one holds the placards too and keeps more propellant."""
+    if not feasible(incumbent):
+        return True
+    return held and candidate.evaluation.margin_kg > incumbent.evaluation.margin_kg
 
 
 @register

@@ -365,12 +365,16 @@ class SuccessRule:
 
     definition: str  # in words, for the report
     requires_target: bool
+    # A procedure's own column whose 1 a success needs as well (None: none).
+    requires_column: str | None = None
 
     def holds(self, table: Table) -> np.ndarray:
         """Which samples succeeded."""
         success = table["status"] == Status.INSERTED.code
         if self.requires_target:
             success &= table["target_met"] == 1.0
+        if self.requires_column is not None:
+            success &= table[self.requires_column] == 1.0
         return success
 
 

@@ -1,22 +1,28 @@
 """The upper stage of a mission: the phases after first-stage (closed-loop) flight.
 
 - The upper-stage NLP re-optimises their steering from the state a flight hands over there
-  (`compare` per model, `dispersions --mode retarget` per sample).
+  (`compare` per model, `dispersions --mode retarget` per sample);
+  :func:`replan_by_continuation` walks a re-plan there from a hand-over whose optimum is
+  known (the plan's) when a warm start from the plan's values does not converge.
 - :func:`with_guided_upper_stage` makes them guided (`dispersions --mode guided`, the day's
   first-stage design of :mod:`launchtool.optimize.day_of_launch`).
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
+
+import numpy as np
 
 from launchtool.config.files import LoadedMission
-from launchtool.config.mission import GuidedSteering, Mission
+from launchtool.config.mission import GuidedSteering, Mission, OptimizerSettings
 from launchtool.errors import InputError
-from launchtool.optimize.nlp import TrajectoryNLP
+from launchtool.optimize.driver import OptimizationResult, solve_locally, worst_violation
+from launchtool.optimize.nlp import Counters, TrajectoryNLP
 from launchtool.optimize.variables import VariableBinding, bind_variables
 from launchtool.simulation.problem import Problem, ProblemInfo
-from launchtool.simulation.run import Trajectory, handover_at
+from launchtool.simulation.results import Status
+from launchtool.simulation.run import Handover, Trajectory, handover_at
 
 
 def first_open_phase(mission) -> int:
@@ -28,14 +34,50 @@ def first_open_phase(mission) -> int:
     return closed.index(False)
 
 
+@dataclass(frozen=True)
+class UpperStageStart:
+    """Where an upper stage starts: the hand-over state and the pitch and yaw it starts
+    from (radians)."""
+
+    handover: Handover
+    pitch_rad: float
+    yaw_rad: float
+
+    @classmethod
+    def of(cls, trajectory: Trajectory, phase: int, problem: Problem) -> UpperStageStart:
+        """Where ``trajectory`` starts ``phase``, in ``problem``'s point-mass layout."""
+        return cls(*handover_at(trajectory, phase, problem))
+
+    def toward(self, other: UpperStageStart, fraction: float) -> UpperStageStart:
+        """The start a ``fraction`` of the way from this one to ``other``: state, time,
+        pitch and yaw interpolated linearly (ignition times and fired events ``other``'s,
+        the two starts being the same phase of the same mission)."""
+        a, b = self.handover, other.handover
+        return UpperStageStart(
+            replace(b, state=a.state + fraction * (b.state - a.state),
+                    time_s=a.time_s + fraction * (b.time_s - a.time_s)),
+            self.pitch_rad + fraction * (other.pitch_rad - self.pitch_rad),
+            self.yaw_rad + fraction * (other.yaw_rad - self.yaw_rad))
+
+
 def upper_stage_nlp(problem: Problem, info: ProblemInfo, trajectory: Trajectory, phase: int,
                     current: dict[str, float]) -> tuple[TrajectoryNLP, list[VariableBinding]]:
     """The NLP over the variables of phases from ``phase`` on, flown in ``problem`` (a
     point-mass model) from where ``trajectory`` starts that phase, each variable started
     from ``current`` (by target path; the mission's value where absent)."""
-    handover, theta, psi = handover_at(trajectory, phase, problem)
-    problem = problem._replace(steering=problem.steering._replace(theta0_rad=theta,
-                                                                  psi0_rad=psi))
+    return upper_stage_nlp_from(problem, info, UpperStageStart.of(trajectory, phase, problem),
+                                phase, current)
+
+
+def upper_stage_nlp_from(problem: Problem, info: ProblemInfo, start: UpperStageStart,
+                         phase: int, current: dict[str, float],
+                         counters: Counters | None = None
+                         ) -> tuple[TrajectoryNLP, list[VariableBinding]]:
+    """:func:`upper_stage_nlp` from a given start (``counters``: where its work is
+    counted)."""
+    handover = start.handover
+    problem = problem._replace(steering=problem.steering._replace(theta0_rad=start.pitch_rad,
+                                                                  psi0_rad=start.yaw_rad))
     bindings = [b for b in bind_variables(info.mission, problem, info, from_current=True)
                 if b.kind != "azimuth" and b.phase >= phase]
     if not bindings:
@@ -44,7 +86,92 @@ def upper_stage_nlp(problem: Problem, info: ProblemInfo, trajectory: Trajectory,
                          "after first-stage flight")
     bindings = [VariableBinding(b.variable, b.binding, current.get(b.binding.path, b.initial))
                 for b in bindings]
-    return TrajectoryNLP(problem, info, bindings, handover=handover), bindings
+    return TrajectoryNLP(problem, info, bindings, handover=handover,
+                         counters=counters), bindings
+
+
+CONTINUATION_FIRST_STEP = 0.25  # of the way from the known start to the sample's
+CONTINUATION_SOLVES = 8  # local solves of one continuation, at most
+#: The residual name of every placard (simulation.targets.placard_residuals).
+PLACARD_NAMES = frozenset({"max_dynamic_pressure_Pa", "max_q_alpha_Pa_rad",
+                           "fairing_heating_W_m2"})
+
+
+@dataclass
+class Replan:
+    """A re-plan reached by :func:`replan_by_continuation`: its last local solve, how far
+    along the way it got (1: at the sample's own start) and whether it held the placards
+    (False: it meets the target only with them left out of the NLP)."""
+
+    result: OptimizationResult
+    fraction: float
+    iterations: int  # of every local solve it took
+    placards_held: bool = True
+
+
+def feasible(result: OptimizationResult, placards: bool = True) -> bool:
+    """A converged solve that inserts with every target condition and (``placards``) every
+    placard within tolerance; its margin may be negative (past an empty tank)."""
+    evaluation = result.evaluation
+    if not (result.success and evaluation.status == Status.INSERTED):
+        return False
+    if placards:
+        return worst_violation(evaluation) <= 1.0
+    return all(abs(r.error) <= r.tolerance for r in evaluation.residuals if r.kind == "eq")
+
+
+def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
+                           known: UpperStageStart, x_known: np.ndarray,
+                           target: UpperStageStart, settings: OptimizerSettings,
+                           counters: Counters) -> Replan | None:
+    """The upper stage re-planned from ``target`` by continuation from ``known``, a start
+    whose optimum ``x_known`` (every variable, physical units) is known: each local solve
+    (restored first when far off) starts from the last converged one, its start a step
+    further toward ``target``; the step doubles after a converged solve and halves after a
+    failed one, for at most CONTINUATION_SOLVES solves.
+
+    A warm start from far off (an upper stage handed over low, that dives back into the
+    air and cuts off in it or impacts, or lofted) lies where the margin and the insertion
+    conditions jump from one flight to the next; the optimum moves smoothly with the
+    hand-over instead. When the last steps fail, the target is solved for once more with
+    the placards left out of the NLP: a re-plan that meets the target only beyond a placard
+    (an upper stage that must climb out of the air at a large angle of attack) is reported
+    as such (``placards_held`` False), not as unconverged. None: not even that converged."""
+    x = np.asarray(x_known, dtype=float)
+    fraction, step, last, iterations = 0.0, CONTINUATION_FIRST_STEP, None, 0
+    for _ in range(CONTINUATION_SOLVES):
+        trial = min(1.0, fraction + step)
+        result = _solve_from(problem, info, known.toward(target, trial), phase, x, settings,
+                             counters)
+        iterations += result.iterations
+        if feasible(result):
+            fraction, x, last = trial, result.x, result
+            if fraction >= 1.0:
+                return Replan(result, 1.0, iterations)
+            step = min(2.0 * step, 1.0 - fraction)
+        else:
+            step *= 0.5
+    relaxed = _solve_from(problem, info, target, phase, x, settings, counters,
+                          without=PLACARD_NAMES)
+    iterations += relaxed.iterations
+    if feasible(relaxed, placards=False):
+        # Its flight may meet the placards after all (then it is the full problem's
+        # optimum too: a relaxation's optimum that is feasible).
+        return Replan(relaxed, 1.0, iterations,
+                      placards_held=worst_violation(relaxed.evaluation) <= 1.0)
+    return None if last is None else Replan(last, fraction, iterations)
+
+
+def _solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, phase: int,
+                x: np.ndarray, settings: OptimizerSettings, counters: Counters,
+                without: frozenset[str] = frozenset()) -> OptimizationResult:
+    """One local solve of the upper stage from ``start``, its variables started at ``x``,
+    with the constraints named in ``without`` left out of the NLP (reports still see
+    them)."""
+    nlp, bindings = upper_stage_nlp_from(problem, info, start, phase, {}, counters)
+    nlp = nlp.restarted(np.asarray(x, dtype=float)) if len(x) == len(bindings) else nlp
+    nlp.implied |= set(without)
+    return solve_locally(nlp, settings, restore=True)
 
 
 def with_guided_upper_stage(loaded: LoadedMission) -> LoadedMission:
