@@ -1,0 +1,115 @@
+"""dispersions --procedure retarget: the re-plan by continuation from the plan's hand-over.
+
+Samples of the sample mission's January set (seed 0) whose first stage hands over low: the
+warm start from the plan's values dives back into the air (it impacts), and the NLP from
+there sees flat functions; the continuation reaches the sample's own optimum.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import MISSIONS, one_start_plan
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def retarget(tmp_path_factory: pytest.TempPathFactory):
+    """The retarget procedure of the sample mission on a one-start plan, seed 0, and its
+    draws."""
+    from launchtool.dispersions.inputs import load_inputs
+    from launchtool.dispersions.run import prepare_job, run_settings
+
+    folder = tmp_path_factory.mktemp("retarget")
+    inputs = load_inputs(MISSIONS / "heavy_185km.yaml", one_start_plan(folder), None)
+    job = prepare_job(inputs, run_settings(inputs, samples=200, procedure="retarget"),
+                      folder / "out")
+    return job.procedure, job.flyer.draws
+
+
+def _values(draws, index: int) -> np.ndarray:
+    return draws.values(np.array([index]))[0]
+
+
+def test_a_low_hand_over_the_warm_start_cannot_solve_is_re_planned(retarget) -> None:
+    """Sample 0 (a weak tail wind: the first stage stays low): from the plan's values the
+    upper stage impacts and the local solve stops unconverged (the old not_converged);
+    the continuation reaches an optimum that meets every constraint with propellant
+    left."""
+    from launchtool.dispersions.inputs import apply_inputs
+    from launchtool.optimize.driver import solve_locally, worst_violation
+    from launchtool.optimize.upper_stage import feasible, upper_stage_nlp
+    from launchtool.simulation.results import Status
+
+    procedure, draws = retarget
+    values = _values(draws, 0)
+    flight = procedure.fly_plan(values)
+    upper = apply_inputs(procedure.upper_problem, procedure.upper_info,
+                         procedure.upper_inputs, values)
+    nlp, _ = upper_stage_nlp(upper, procedure.upper_info, flight, procedure.handover_phase,
+                             {})
+    start = nlp.evaluate(nlp.x_initial[None])[0]
+    assert start.status == Status.IMPACT
+    assert not feasible(solve_locally(nlp, procedure.settings))
+
+    result = procedure.fly(values, 0).result
+    assert result.status == Status.INSERTED and result.target_met
+    assert result.placards_held is True
+    assert result.propellant_margin_kg > 1000.0
+    assert abs(result.insertion.altitude_m - 185000.0) <= 1000.0
+    assert abs(result.insertion.flight_path_angle_deg) <= 0.05
+    assert worst_violation(start) > 100.0  # far off before: the continuation was needed
+
+
+def test_a_re_plan_beyond_a_placard_is_named_and_is_no_success(retarget) -> None:
+    """Sample 172 hands over so low that its upper stage can reach the target only by
+    climbing out of the air at a large angle of attack: q-alpha several times its limit.
+    It is no longer `not_converged`: its flight is reported (inserted, on target) with
+    ``replan_placards_held`` 0, and the success rule does not count it."""
+    from launchtool.dispersions.procedures import Retarget
+    from launchtool.simulation.results import Status
+
+    procedure, draws = retarget
+    result = procedure.fly(_values(draws, 172), 172).result
+    assert result.status == Status.INSERTED and result.target_met
+    assert result.placards_held is False
+    row = result.row()
+    assert row["replan_placards_held"] == 0.0
+    table = {name: np.array([value]) for name, value in row.items()}
+    assert not Retarget.success.holds(table)[0]
+    table["replan_placards_held"] = np.array([1.0])
+    assert Retarget.success.holds(table)[0]
+
+
+def test_the_continuation_path_joins_its_two_starts(retarget) -> None:
+    """``toward`` interpolates the hand-over: its ends are the two starts themselves."""
+    from launchtool.optimize.upper_stage import UpperStageStart
+
+    procedure, draws = retarget
+    sample = UpperStageStart.of(procedure.fly_plan(_values(draws, 0)),
+                                procedure.handover_phase, procedure.upper_problem)
+    plan = procedure.plan_start
+    assert plan is not None
+    assert np.array_equal(plan.toward(sample, 0.0).handover.state, plan.handover.state)
+    end = plan.toward(sample, 1.0)
+    assert np.allclose(end.handover.state, sample.handover.state, rtol=1e-15, atol=1e-9)
+    assert end.pitch_rad == pytest.approx(sample.pitch_rad, abs=1e-15)
+    half = plan.toward(sample, 0.5)
+    assert np.allclose(half.handover.state,
+                       0.5 * (plan.handover.state + sample.handover.state))
+    assert half.handover.time_s == pytest.approx(
+        0.5 * (plan.handover.time_s + sample.handover.time_s))
+
+
+def test_a_success_rule_may_require_a_procedure_column() -> None:
+    from launchtool.dispersions.statistics import SuccessRule
+    from launchtool.simulation.results import Status
+
+    inserted = Status.INSERTED.code
+    table = {"status": np.array([inserted, inserted, inserted]),
+             "target_met": np.array([1.0, 1.0, 0.0]),
+             "held": np.array([1.0, 0.0, 1.0])}
+    assert SuccessRule("x", True).holds(table).tolist() == [True, True, False]
+    assert SuccessRule("x", True, "held").holds(table).tolist() == [True, False, False]
