@@ -207,7 +207,7 @@ def _winds_markdown(winds: dict[str, Any] | None) -> list[str]:
 
 def _reserve_markdown(fpr: dict[str, Any]) -> str:
     if not fpr["established"]:
-        return f"FPR **not established**: {fpr['note']}"
+        return f"FPR {fpr['note'][0].lower()}{fpr['note'][1:]}"
     return (f"**FPR {fmt(fpr['fpr_kg'], 1)} kg**: with {fpr['confidence']:.0%} confidence at "
             f"least {fpr['probability']:.5f} of flights keep more than "
             f"{fmt(fpr['margin_bound_kg'], 1)} kg (order statistic rank "
