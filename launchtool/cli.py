@@ -217,8 +217,9 @@ def simulate(
         remove_stale_temporaries,
     )
     from launchtool.outputs.summary import describe, headline, phase_lines, residual_text
+    from launchtool.simulation.problem import compile_mission
     from launchtool.simulation.results import Status
-    from launchtool.simulation.run import attitude_command_history, fly, prepare
+    from launchtool.simulation.run import attitude_command_history, fly
     from launchtool.winds.references import read_model_profile
 
     _check_model(model, SIMULATION_MODELS, "unknown")
@@ -233,11 +234,9 @@ def simulate(
     if model == "6dof":
         # The 6DOF flies the commanded attitude that the steering produces in the enhanced
         # 3DOF (the planners' procedure; docs/6dof.md).
-        enhanced = fly(*prepare(mission, steering, model="enhanced",
-                                models=read_model_profile)[:2], model="enhanced")
+        enhanced = fly(*compile_mission(loaded, model="enhanced"), model="enhanced")
         command = attitude_command_history(enhanced)
-    problem, info, _ = prepare(mission, steering, model=model, command=command,
-                               models=read_model_profile)
+    problem, info = compile_mission(loaded, model=model, command=command)
     probe_folder(path.parent, path)  # before the flight: an unwritable folder fails now
     remove_stale_temporaries(path.parent, path.name)
     trajectory = fly(problem, info, model=model)

@@ -2,8 +2,24 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core.registry import CPUDispatcher
+
+# Numba's array library, loaded with the rest of its implementations at the first compiled
+# call (or cache load) of a process, imports scipy.linalg only to see whether BLAS is there
+# for np.convolve and np.correlate (which this package does not compile): 0.15 s of every
+# command's start. Loaded here with that probe failing, it uses its own loops for those two;
+# np.dot and np.linalg in compiled code still find BLAS (they import it when compiled).
+_BLAS_PROBE = "scipy.linalg.cython_blas"
+if "numba.np.arraymath" not in sys.modules and _BLAS_PROBE not in sys.modules:
+    sys.modules[_BLAS_PROBE] = None  # type: ignore[assignment]  # import raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        del sys.modules[_BLAS_PROBE]
 
 
 @njit(cache=True, inline="always")
@@ -85,7 +101,32 @@ REFCOUNT_FREE = True
 HOT_OPTIONS = {"_nrt": False} if REFCOUNT_FREE else {}
 
 
+class HotDispatcher(CPUDispatcher):
+    """The dispatcher of :func:`hot` functions: called from compiled code with an integer
+    constant (``rec_start=0``, a stage row ``K1``), it compiles the specialisation for int64,
+    not one per constant. Numba types a constant argument as its literal and compiles a
+    specialisation for it, each as long to compile as the function and everything linked
+    beneath it: the integrators were compiled twice (for row 0 and for a row variable), a
+    quarter of the first run. Boolean constants stay literal: numba prunes the branches on
+    them (``full``, the derivative without the recorded angles)."""
+
+    def get_call_template(self, args: tuple, kws: dict) -> tuple:
+        """Numba's call template, for the arguments with integer constants as int64."""
+        return super().get_call_template(tuple(_int64_if_constant(a) for a in args),
+                                         {k: _int64_if_constant(a) for k, a in kws.items()})
+
+
+def _int64_if_constant(argument_type: types.Type) -> types.Type:
+    return (types.unliteral(argument_type) if isinstance(argument_type, types.IntegerLiteral)
+            else argument_type)
+
+
 def hot(function):
     """``njit(cache=True)`` for a hot-path function that allocates nothing: compiled without
-    reference counting (see :data:`REFCOUNT_FREE`)."""
-    return njit(cache=True, **HOT_OPTIONS)(function)
+    reference counting (see :data:`REFCOUNT_FREE`), once for every integer argument
+    (:class:`HotDispatcher`)."""
+    dispatcher = HotDispatcher(py_func=function, locals={},
+                               targetoptions={"nopython": True, "boundscheck": None,
+                                              **HOT_OPTIONS})
+    dispatcher.enable_caching()
+    return dispatcher

@@ -54,7 +54,6 @@ from typing import Any
 import h5py
 import numpy as np
 from numpy.polynomial.legendre import leggauss
-from scipy.special import ndtr
 
 from launchtool.config.loading import NOT_FOUND, InputFiles, file_problem
 from launchtool.config.wind import WindProfile
@@ -426,6 +425,8 @@ def speed_percentiles(mean_east: np.ndarray, mean_north: np.ndarray, factor_east
     over θ in [-π/2, π/2] (the chord of the disc |W| <= s at x = s sin θ), a smooth
     integrand summed by Gauss-Legendre; each percentile is then found by bisection.
     """
+    from scipy.special import ndtr  # here, not at import: it costs every command 0.1 s
+
     see = np.sum(factor_east**2, axis=1)
     snn = np.sum(factor_north**2, axis=1)
     sen = np.sum(factor_east * factor_north, axis=1)

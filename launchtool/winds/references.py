@@ -13,7 +13,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from scipy.special import ndtr, ndtri
 
 from launchtool.config.files import resolve
 from launchtool.config.loading import InputFiles
@@ -95,6 +94,8 @@ def component_percentile_profile(model: WindModel, percent: float, from_deg: flo
     kernel mixture it is a mixture of normals, one about each centre's component with the
     kernel's SD: its percentile is found by bisection on that mixture's CDF (exact to the
     bisection's 1e-12 m/s)."""
+    from scipy.special import ndtri  # here, not at import: it costs every command 0.1 s
+
     toward = np.radians(from_deg + 180.0)
     sine, cosine = np.sin(toward), np.cos(toward)
     mixture = model.mixture
@@ -115,6 +116,8 @@ def component_percentile_profile(model: WindModel, percent: float, from_deg: flo
 def _mixture_percentile(centres: np.ndarray, sd: np.ndarray, fraction: float) -> np.ndarray:
     """Per level (columns of ``centres``, (n, K)) the ``fraction`` quantile of the equal
     mixture of ``N(centres[j, k], sd[k]^2)``, by bisection."""
+    from scipy.special import ndtr
+
     spread = np.where(sd > 0, sd, 1.0)
     lo = centres.min(axis=0) - 12.0 * sd - 1.0
     hi = centres.max(axis=0) + 12.0 * sd + 1.0
