@@ -34,8 +34,10 @@ TARGETS = {
     "evaluations_per_trajectory": "<= 2000",
     "optimize_wall_s": "<= 3",
     "optimize_wall_loaded_s": "<= 4",
-    "cold_simulate_s": "<= 0.6",
-    "first_run_compile_s": "<= 60",
+    "cold_simulate_s": "<= 1.0 (issue 22; Python's bytecode cached, as installed)",
+    "cold_simulate_no_bytecode_s": "(no target: every module compiled from source, as "
+                                   "under PYTHONDONTWRITEBYTECODE=1)",
+    "first_run_compile_s": "<= 30 (issue 22)",
     "compare_wall_s": "(no target)",
     "dispersions_open_loop_samples_per_s": ">= 300 (2 workers)",
     "dispersions_retarget_samples_per_s": ">= 5 (2 workers)",
@@ -154,12 +156,20 @@ def bench_optimize(figures: dict[str, float]) -> None:
 
 
 def bench_cold_simulate(figures: dict[str, float]) -> None:
-    """Whole `launchtool simulate` process, numba cache warm."""
+    """Whole `launchtool simulate` process, numba cache warm: with Python's bytecode cached
+    (in a folder of its own, written by the warm-up run: what an installed package or any
+    Python that may write bytecode has), and with every module compiled from source."""
     with tempfile.TemporaryDirectory() as tmp:
         command = cli("simulate", str(HEAVY), "--out", str(Path(tmp) / "bench.h5"))
-        subprocess.run(command, check=True, capture_output=True)  # warm the cache
-        figures["cold_simulate_s"] = median_time(
-            lambda: subprocess.run(command, check=True, capture_output=True), 5)
+        cached = {key: value for key, value in os.environ.items()
+                  if key != "PYTHONDONTWRITEBYTECODE"}
+        cached["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
+        uncached = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+        for env, key in ((cached, "cold_simulate_s"), (uncached, "cold_simulate_no_bytecode_s")):
+            subprocess.run(command, check=True, capture_output=True, env=env)  # warm the caches
+            figures[key] = median_time(
+                lambda env=env: subprocess.run(command, check=True, capture_output=True,
+                                               env=env), 5)
 
 
 def bench_first_run(figures: dict[str, float]) -> None:

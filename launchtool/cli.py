@@ -1027,6 +1027,9 @@ def main() -> None:
     """Console entry point: the app (which turns errors into one line and an exit status)
     with Ctrl-C and SIGTERM routed to a clean stop."""
     interruption.install()
+    # pydantic looks for plugins in every installed distribution's entry points when it
+    # builds the first input model (0.03 s of every command); the command line uses none.
+    os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "1")
     try:
         app(prog_name="launchtool")
     except interruption.SignalStopError as stop:
