@@ -41,17 +41,33 @@ def mission_copy(tmp_path: Path) -> Path:
     return tmp_path / "missions"
 
 
-@pytest.fixture(scope="session")
-def compiled_core() -> None:
-    """The numerical core of the point-mass models and of the 6DOF compiled (or loaded from
-    numba's cache): a test that reads a command's stderr then sees no first-run notice,
-    whatever the cache held before the session (the compile is paid once either way)."""
+def compile_core() -> None:
+    """Compile the numerical core of the point-mass models and of the 6DOF in this process
+    (or load it from numba's cache)."""
     from launchtool.simulation.run import attitude_command_history, fly, prepare
 
     mission = MISSIONS / "heavy_185km.yaml"
     enhanced = fly(*prepare(mission, model="enhanced")[:2], model="enhanced")
     command = attitude_command_history(enhanced)
     fly(*prepare(mission, model="6dof", command=command)[:2], record=False, model="6dof")
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """A parallel test worker (make test) compiles the core before its first test, in its
+    own process: the commands its tests start then load it from its cache, and the check of
+    the compiled machine code (tests/validation/test_compiled_hot_path.py) reads it here,
+    instead of compiling the core again in a process of its own, as it must when this
+    process loaded the core from a cache that a command wrote (the cold cache of CI)."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        compile_core()
+
+
+@pytest.fixture(scope="session")
+def compiled_core() -> None:
+    """The core compiled or loaded (:func:`compile_core`): a test that reads a command's
+    stderr then sees no first-run notice, whatever the cache held before the session (the
+    compile is paid once either way)."""
+    compile_core()
 
 
 def one_start_plan(folder: Path) -> Path:

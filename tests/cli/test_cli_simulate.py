@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+import sys
 from pathlib import Path
 
 import h5py
@@ -149,3 +150,31 @@ def test_missed_target_exits_1_and_names_the_conditions(mission_copy: Path,
     assert "flight_path_angle_deg" not in result.stderr.split("missed:")[1]
     with h5py.File(out) as h5:
         assert h5["trajectory"].attrs["status"] == "inserted"
+
+
+def test_simulate_imports_neither_scipy_special_nor_linalg(tmp_path: Path) -> None:
+    """`simulate` of the sample mission imports neither scipy.special nor scipy.linalg (a
+    sixth of its start-up): scipy.special only where a wind model's percentile needs it,
+    numba's BLAS probe skipped (launchtool/numerics.py). Compiled code still finds BLAS
+    afterwards. (Numba's import reads scipy's version: the package itself is loaded.)"""
+    script = "\n".join([
+        "import sys",
+        "from launchtool.cli import main",
+        f"sys.argv = ['launchtool', 'simulate', {str(MISSIONS / 'heavy_185km.yaml')!r},"
+        f" '--out', {str(tmp_path / 'heavy.h5')!r}, '--quiet']",
+        "try:",
+        "    main()",
+        "except SystemExit as done:",
+        "    assert not done.code, done.code",
+        "print(sorted(name for name in sys.modules if name.startswith(('scipy.special',"
+        " 'scipy.linalg'))))",
+        "import numpy as np",
+        "from numba import njit",
+        "print(njit(lambda a, b: np.dot(a, b))(np.arange(3.0), np.ones(3)))",
+    ])
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            timeout=1200)
+    assert result.returncode == 0, result.stderr
+    *_, scipy_modules, dot = result.stdout.splitlines()
+    assert scipy_modules == "[]"
+    assert dot == "3.0"

@@ -16,9 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from numba import njit
 
 from launchtool.config.wind import WindProfile
 from launchtool.dynamics import channels
+from launchtool.numerics import HOT_OPTIONS, HotDispatcher
 from launchtool.optimize.variables import CaseBuilder, bind_variables, steering_document
 from launchtool.simulation import propagator
 from launchtool.simulation.batch import propagate_cases
@@ -154,3 +156,27 @@ def test_solid_load_binding_keeps_the_burn_exact() -> None:
     assert abs(left) < 1e-6 * load.current
     nominal = fly(problem, info).history
     assert nominal["time"][row] == pytest.approx(history["time"][row], abs=1e-9)
+
+
+def _scaled_plain(x: float, k: int) -> float:
+    return x * k
+
+
+# Not cached: a caller loaded from numba's cache leaves its callees' signatures empty.
+_scaled_hot = HotDispatcher(py_func=_scaled_plain, locals={},
+                            targetoptions={"nopython": True, **HOT_OPTIONS})
+_scaled_njit = njit(_scaled_plain)
+
+
+@njit
+def _call_with_constant_and_variable(x: float, k: int) -> float:
+    return _scaled_hot(x, 0) + _scaled_hot(x, k) + _scaled_njit(x, 0) + _scaled_njit(x, k)
+
+
+def test_hot_functions_compile_once_for_integer_constants() -> None:
+    """A hot function called from compiled code with an integer constant and with an integer
+    variable compiles one specialisation (int64), where numba's own dispatcher (the control)
+    compiles one for the constant and one for the variable."""
+    assert _call_with_constant_and_variable(2.0, 3) == 12.0
+    assert [str(s) for s in _scaled_hot.signatures] == ["(float64, int64)"]
+    assert len(_scaled_njit.signatures) == 2, "the control compiled once: the check is blind"
