@@ -249,12 +249,15 @@ def simulate(
     terminal.say(f"  wrote {path}")
     if trajectory.status == Status.DIVERGED:
         raise ResultError("trajectory diverged")
-    if info.mission.target is not None and trajectory.status != Status.INSERTED:
+    if info.mission.target is not None and not trajectory.status.cut_off:
         raise ResultError(f"trajectory did not reach insertion: {trajectory.status}")
     if info.mission.target is not None:
         from launchtool.simulation.targets import trajectory_residuals
 
         missed = [r for r in trajectory_residuals(trajectory) if not r.satisfied]
+        if trajectory.status == Status.SUBORBITAL:
+            raise ResultError("cut off short of orbit (suborbital), the target missed: "
+                              + "; ".join(residual_text(r) for r in missed))
         if missed:
             raise ResultError("inserted, but the target was missed: "
                               + "; ".join(residual_text(r) for r in missed))

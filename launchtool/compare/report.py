@@ -8,7 +8,13 @@ from typing import Any
 
 from launchtool.compare.run import MODELS, CompareOutcome
 from launchtool.outputs.atomic import write_text_atomic
-from launchtool.outputs.reports import finite_or_none, fmt, insertion_summary, markdown_table
+from launchtool.outputs.reports import (
+    altitude_reference,
+    finite_or_none,
+    fmt,
+    insertion_summary,
+    markdown_table,
+)
 from launchtool.outputs.reports import write_json as write_json_report
 
 CLAIM_RATIO = 3.0  # the paper's claim as the issue states it: enhanced >= 3x closer
@@ -55,6 +61,7 @@ def compare_document(outcome: CompareOutcome) -> dict[str, Any]:
                         else "re-optimised from each model's own hand-over state"),
         "first_stage_window_s": list(outcome.window_s),
         "models": models,
+        "altitude_reference": altitude_reference(outcome.runs["3dof"].trajectory),
         "first_stage": first_stage,
         "margin_component_kg": component,
         "enhanced_closeness_ratio": {k: (None if v is None or math.isinf(v) else v)

@@ -190,8 +190,8 @@ def run_compare(mission_path: Path, out_dir: Path, steering_path: Path | None = 
     runs: dict[str, ModelRun] = {}
     guided = loaded.mission.phases[phase].steering.law == "guided"
     for model in MODELS:
-        if first[model].status not in (Status.INSERTED, Status.PROPELLANT_DEPLETED,
-                                       Status.TIME_LIMIT):
+        if first[model].status not in (Status.INSERTED, Status.SUBORBITAL,
+                                       Status.PROPELLANT_DEPLETED, Status.TIME_LIMIT):
             raise InputError(str(mission_path), "phases",
                              f"the {model} first stage ended in {first[model].status}")
         if guided:

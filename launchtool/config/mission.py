@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -212,11 +212,24 @@ class InsertionTarget(Strict):
     local circular speed. Every other field given is a constraint of the optimiser.
     Orbital elements are osculating two-body elements in ECI (aligned with ECEF at the
     launch epoch); perigee and apogee altitudes are above the equatorial radius.
+
+    ``altitude_reference`` says what ``altitude_m`` is: the geodetic altitude of the cutoff
+    point (the default), or, ``perigee_and_apogee``, the altitude of a circular orbit as
+    planners quote it: ``altitude_m`` is then read as ``perigee_altitude_m`` and
+    ``apogee_altitude_m`` both (above the equatorial radius, cut off on energy), with
+    ``tolerances.altitude_m`` their tolerance unless those are given.
     """
 
     altitude_m: float | None = Field(
         default=None, gt=0, le=MAX_LENGTH_M,
-        description="geodetic altitude at cutoff (m; absent: not constrained)")
+        description="geodetic altitude at cutoff (m; absent: not constrained); with "
+        "altitude_reference perigee_and_apogee, the perigee and apogee altitude of a "
+        "circular orbit above the equatorial radius")
+    altitude_reference: Literal["geodetic_at_cutoff", "perigee_and_apogee"] = Field(
+        default="geodetic_at_cutoff",
+        description="what altitude_m is: geodetic_at_cutoff, the geodetic altitude of the "
+        "cutoff point; perigee_and_apogee, the perigee and apogee altitudes of a circular "
+        "orbit above the equatorial radius")
     inertial_speed_mps: float | None = Field(
         default=None, gt=0, le=MAX_SPEED_MPS,
         description="inertial speed at which the final burn is cut off (m/s; absent: the "
@@ -256,6 +269,35 @@ class InsertionTarget(Strict):
         default=Tolerances(),
         description="how far each condition may miss and still count as met; the "
         "optimiser's constraints are scaled by them")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _altitude_as_perigee_and_apogee(cls, data: Any) -> Any:
+        """``altitude_reference: perigee_and_apogee`` reads ``altitude_m`` as the perigee and
+        apogee altitudes: the target is then the one written with those two fields (which
+        is how it reads back when dumped)."""
+        if not isinstance(data, dict) or data.get("altitude_reference") != "perigee_and_apogee":
+            return data
+        given = [name for name in ("perigee_altitude_m", "apogee_altitude_m")
+                 if data.get(name) is not None]
+        if data.get("altitude_m") is None:
+            if len(given) == 2:  # already read (a dumped target)
+                return data
+            raise ValueError("altitude_reference perigee_and_apogee needs altitude_m")
+        if given:
+            raise ValueError(f"altitude_reference perigee_and_apogee reads altitude_m as the "
+                             f"perigee and apogee altitudes: give altitude_m, not "
+                             f"{' and '.join(given)}")
+        data = dict(data)
+        altitude = data.pop("altitude_m")
+        data["perigee_altitude_m"] = data["apogee_altitude_m"] = altitude
+        tolerances = data.get("tolerances")
+        if isinstance(tolerances, dict) and "altitude_m" in tolerances:
+            tolerances = dict(tolerances)
+            for name in ("perigee_altitude_m", "apogee_altitude_m"):
+                tolerances.setdefault(name, tolerances["altitude_m"])
+            data["tolerances"] = tolerances
+        return data
 
     @model_validator(mode="after")
     def _something_to_aim_at(self) -> InsertionTarget:

@@ -42,7 +42,7 @@ from launchtool.dispersions.samples import (
     Insertion,
     SampleResult,
     measured,
-    short_or_inserted,
+    short_or_as_cut_off,
     status_names,
     target_met,
 )
@@ -219,7 +219,9 @@ class OpenLoop(Procedure):
             "", "## Insertion errors (open loop)", "",
             markdown_table(["quantity", "mean error", "std"],
                            [[k, fmt(v["mean_error"], 4), fmt(v["std_error"], 4)]
-                            for k, v in document["insertion_errors"].items()])])
+                            for k, v in document["insertion_errors"].items()]),
+            *[f"\n`{key}`: {text}." for key, text in
+              document.get("altitude_reference", {}).items()]])
 
     def plot(self, table: Table, folder: Path) -> list[str]:
         """insertion_scatter.png: altitude against flight-path-angle error, by status."""
@@ -293,7 +295,7 @@ class Retarget(Procedure):
             return replace(result, status=Status.NOT_CONVERGED, propellant_margin_kg=math.nan,
                            target_met=False)
         margin = evaluation.margin_kg
-        return replace(result, status=short_or_inserted(margin), propellant_margin_kg=margin,
+        return replace(result, status=short_or_as_cut_off(margin), propellant_margin_kg=margin,
                        insertion=Insertion.of(evaluation.conditions, evaluation.time_s),
                        target_met=(target_met(evaluation.conditions, self.info.mission.target)
                                    and not margin < 0.0))

@@ -20,6 +20,8 @@ from launchtool.dispersions.procedures import Procedure
 from launchtool.dispersions.run import DispersionRun
 from launchtool.dispersions.statistics import DispersionStatistics, Table
 from launchtool.outputs.reports import finite_or_none, fmt, markdown_table
+from launchtool.simulation.orbit import altitude_references
+from launchtool.simulation.problem import ProblemInfo
 from launchtool.simulation.results import Status
 from launchtool.winds.model import MONTH_LABELS
 from launchtool.winds.references import month_number
@@ -63,7 +65,14 @@ def report_document(run: DispersionRun, statistics: DispersionStatistics,
                     **_input_source(i)} for i in procedure.inputs],
         **({"winds": winds_block(run, statistics.winds)} if statistics.winds else {}),
         **blocks,
+        # The samples' altitude_m (the table's and the insertion errors') is geodetic.
+        "altitude_reference": {"altitude_m": sample_altitude_reference(procedure.info)},
     }
+
+
+def sample_altitude_reference(info: ProblemInfo) -> str:
+    """What a sample's ``altitude_m`` (insertion altitude) is measured from."""
+    return altitude_references(info.mission.environment.earth)["altitude_m"]
 
 
 def _input_source(item: DispersedInput) -> dict[str, Any]:

@@ -71,7 +71,7 @@ class SampleResult:
     status: Status
     placards: Placards  # of the flight on the plan (a retarget's first stage included)
     fairing_heating_W_m2: float  # when the fairing went (NaN if it never did)
-    propellant_margin_kg: float = math.nan  # NaN unless inserted (negative: burnt past empty)
+    propellant_margin_kg: float = math.nan  # NaN unless cut off (negative: burnt past empty)
     target_met: bool = False  # inserted with every target condition within tolerance
     insertion: Insertion | None = None
     retarget_iterations: int | None = None  # retarget: the re-plan's iterations
@@ -111,20 +111,22 @@ def target_met(conditions: dict[str, float], target: InsertionTarget | None) -> 
                                                                                target))
 
 
-def short_or_inserted(margin_kg: float) -> Status:
-    """An insertion with a negative margin got there only by burning past an empty tank."""
-    return Status.PROPELLANT_DEPLETED if margin_kg < 0.0 else Status.INSERTED
+def short_or_as_cut_off(margin_kg: float, status: Status = Status.INSERTED) -> Status:
+    """A cutoff (``status``: inserted or suborbital) with a negative margin got there only by
+    burning past an empty tank: propellant depleted."""
+    return Status.PROPELLANT_DEPLETED if margin_kg < 0.0 else status
 
 
 def measured(flight: Trajectory, target: InsertionTarget | None) -> SampleResult:
     """The result of a flight as flown: its status, placards and, inserted, its margin and
     insertion (``target_met`` is the insertion's, whatever the margin)."""
     result = SampleResult(flight.status, flight.placards, flight.fairing_heating_W_m2())
-    if flight.status != Status.INSERTED:
+    if not flight.status.cut_off:
         return result
     conditions = flight.insertion()
     margin = flight.propellant_remaining_kg
-    return replace(result, status=short_or_inserted(margin), propellant_margin_kg=margin,
+    return replace(result, status=short_or_as_cut_off(margin, flight.status),
+                   propellant_margin_kg=margin,
                    insertion=Insertion.of(conditions, flight.time_s),
                    target_met=target_met(conditions, target))
 

@@ -24,7 +24,7 @@ import numpy as np
 from scipy import stats
 
 from launchtool.dispersions.samples import STATUSES
-from launchtool.simulation.results import Status
+from launchtool.simulation.results import CUTOFF_CODES, Status
 
 #: Percentiles reported by :func:`margin_summary` (keys are the percentile as printed).
 SUMMARY_PERCENTILES: dict[str, float] = {
@@ -423,7 +423,9 @@ def summarise(table: Table, settings: StatisticsSettings) -> DispersionStatistic
     table = launched(table, settings)
     status = table["status"]
     n = int(status.size)
-    reached = np.isin(status, [Status.INSERTED.code, Status.PROPELLANT_DEPLETED.code])
+    # Flights whose final stage burned to its cutoff (into an orbit or not) or ran dry:
+    # their propellant margin is a figure.
+    reached = np.isin(status, [*CUTOFF_CODES, Status.PROPELLANT_DEPLETED.code])
     margins = np.where(reached, table["propellant_margin_kg"], -np.inf)
     successes = int(np.sum(settings.success.holds(table)))
     return DispersionStatistics(
@@ -505,10 +507,11 @@ def margin_drivers(table: Table, continuous: tuple[str, ...], choices: tuple[str
 
 def guided_misses(table: Table) -> dict[str, int]:
     """Why guided samples missed: out of propellant (the guidance's best effort to the last
-    kilogram), or inserted off target with the guidance not converged, or (never expected)
-    off target with it converged; and flights that ended before the guidance could act."""
+    kilogram), or cut off (inserted or suborbital) off target with the guidance not
+    converged, or (never expected) off target with it converged; and flights that ended
+    before the guidance could act."""
     status = table["status"]
-    inserted = status == Status.INSERTED.code
+    inserted = np.isin(status, CUTOFF_CODES)
     depleted = status == Status.PROPELLANT_DEPLETED.code
     off_target = inserted & (table["target_met"] != 1.0)
     converged = table["guidance_converged"] == 1.0

@@ -19,7 +19,12 @@ import numpy as np
 from launchtool import __version__
 from launchtool.dispersions.executor import TimeMajorCopy
 from launchtool.dispersions.histories import HISTORY_CHANNELS, HISTORY_STEP_S, PREFIX
-from launchtool.dispersions.report import PLOTS, report_document, report_markdown
+from launchtool.dispersions.report import (
+    PLOTS,
+    report_document,
+    report_markdown,
+    sample_altitude_reference,
+)
 from launchtool.dispersions.run import DispersionRun
 from launchtool.dispersions.samples import STATUSES
 from launchtool.dispersions.statistics import band_block_columns, envelope_band, summarise
@@ -94,6 +99,8 @@ def write_samples_h5(path: Path, run: DispersionRun, q_alpha: TimeMajorCopy) -> 
             dataset = samples.create_dataset(name, data=table[name])
             dataset.attrs["units"] = unit
         samples["status"].attrs["status_names"] = [str(status) for status in STATUSES]
+        samples["altitude_m"].attrs["altitude_reference"] = sample_altitude_reference(
+            run.procedure.info)
         for column, attributes in run.procedure.column_attributes().items():
             samples[column].attrs.update(attributes)
         for item in inputs:

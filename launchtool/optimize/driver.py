@@ -114,7 +114,7 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
     result.starts = [
         {"start": label, "converged": _feasible_optimum(r), "status": r.evaluation.status,
          # Negative: insertion only by burning past an empty tank (NLP continuation).
-         "margin_kg": r.evaluation.margin_kg if r.evaluation.status == "inserted" else None,
+         "margin_kg": r.evaluation.margin_kg if r.evaluation.status.cut_off else None,
          "iterations": r.iterations, "first_order_optimality": r.optimality,
          "message": r.message, "x": [float(v) for v in r.x]}
         for label, r in solves]
@@ -160,9 +160,9 @@ def _feasible_optimum(result: OptimizationResult) -> bool:
 def scan_starts(nlp: TrajectoryNLP, settings: OptimizerSettings, count: int
                 ) -> list[tuple[str, np.ndarray]]:
     """The ``count`` best of ``settings.scan_samples`` scrambled-Sobol points (seed
-    ``settings.scan_seed``) spread over the free variables' bounds: flights that insert,
-    ranked by their worst constraint violation (fixed variables keep the mission's
-    values). Deterministic: the same points on every machine."""
+    ``settings.scan_seed``) spread over the free variables' bounds: flights that reach the
+    cutoff (into an orbit or not), ranked by their worst constraint violation (fixed
+    variables keep the mission's values). Deterministic: the same points on every machine."""
     from scipy.stats import qmc
 
     free = nlp.free
@@ -172,7 +172,7 @@ def scan_starts(nlp: TrajectoryNLP, settings: OptimizerSettings, count: int
     xs[:, free] = nlp.lower[free] + unit * (nlp.upper[free] - nlp.lower[free])
     evaluations = nlp.evaluate(xs)
     rank = [(worst_violation(e), k) for k, e in enumerate(evaluations)
-            if e.status == "inserted" and math.isfinite(worst_violation(e))]
+            if e.status.cut_off and math.isfinite(worst_violation(e))]
     return [(f"scan point {k} ({violation:.3g} tolerances off)", xs[k])
             for violation, k in sorted(rank)[:count]]
 
@@ -270,7 +270,7 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
             nlp.counters.history.append((iteration[0], evaluation.margin_kg, worst))
             if progress is not None:
                 # A failed flight's margin is a surrogate, not a margin: shown as n/a.
-                shown = evaluation.margin_kg if evaluation.status == "inserted" else math.nan
+                shown = evaluation.margin_kg if evaluation.status.cut_off else math.nan
                 progress(iteration[0], shown, worst)
             violations.append(worst)
             if stalled(violations):
@@ -468,6 +468,6 @@ def worst_violation(evaluation: Evaluation) -> float:
             worst = max(worst, abs(residual.error) / residual.tolerance)
         else:
             worst = max(worst, residual.error / residual.tolerance)
-    if evaluation.status != "inserted":
+    if not evaluation.status.cut_off:
         worst = max(worst, math.inf if not evaluation.residuals else worst)
     return worst

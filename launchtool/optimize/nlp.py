@@ -196,7 +196,7 @@ class TrajectoryNLP:
         left = float(sum(y[first + e] for e in final)) if finite else 0.0
         loaded = float(sum(self.info.vehicle.elements[e].propellant_mass_kg for e in final))
         left -= self._burned_past_empty(y) if finite else 0.0
-        if status == Status.INSERTED:
+        if status.cut_off:  # into an orbit or not: the margin is the propellant left
             return left
         propulsion = self.problem.propulsion
         last = propulsion.inert_mass_kg.shape[0] - 1

@@ -10,6 +10,7 @@ from launchtool.optimize.run import OptimizeOutcome
 from launchtool.outputs.atomic import write_text_atomic
 from launchtool.outputs.manifest import sha256_file
 from launchtool.outputs.reports import (
+    altitude_reference,
     finite_or_none,
     fmt,
     insertion_summary,
@@ -60,12 +61,13 @@ def report_document(outcome: OptimizeOutcome) -> dict[str, Any]:
             for b, x in zip(outcome.bindings, result.x, strict=True)
         ],
         "constraints": [
-            {"name": r.name, "kind": r.kind, "value": finite_or_none(r.value),
+            {"name": r.name, "kind": r.kind, "value": finite_or_none(r.value_near_target),
              ("target" if r.kind == "eq" else "bound"): r.target,
              "tolerance": r.tolerance, "satisfied": r.satisfied}
             for r in outcome.residuals
         ],
         "insertion": insertion_summary(final),
+        "altitude_reference": altitude_reference(final),
         "max_dynamic_pressure_Pa": final.placards.max_dynamic_pressure_Pa,
         "max_q_alpha_Pa_rad": final.placards.max_q_alpha_Pa_rad,
         "steering_file": outcome.steering_path.name,
@@ -73,6 +75,11 @@ def report_document(outcome: OptimizeOutcome) -> dict[str, Any]:
         # (an interrupted optimisation) does not vouch for it.
         "steering_sha256": sha256_file(outcome.steering_path),
     }
+
+
+def altitude_lines(document: dict[str, Any]) -> list[str]:
+    """What the altitudes of a report are measured from, a line each (Markdown)."""
+    return [f"- `{key}`: {text}" for key, text in document.get("altitude_reference", {}).items()]
 
 
 def report_markdown(document: dict[str, Any], extra: str = "") -> str:
@@ -123,6 +130,7 @@ def report_markdown(document: dict[str, Any], extra: str = "") -> str:
     lines += ["", "## Insertion", "",
               markdown_table(["quantity", "value"],
                              [[k, fmt(v, 6)] for k, v in ins.items()]),
+              "", *altitude_lines(document),
               "", f"Max dynamic pressure {document['max_dynamic_pressure_Pa'] / 1e3:.2f} kPa; "
               f"max q-alpha {document['max_q_alpha_Pa_rad']:.0f} Pa rad.",
               "", f"Replay: `launchtool simulate MISSION --steering {document['steering_file']}`."]

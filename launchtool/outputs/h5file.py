@@ -1,8 +1,15 @@
 """An HDF5 file written atomically: built in memory (or, for a file too large for memory,
-on disk through a guard against failed writes) and renamed into place when complete.
+on disk through a guard against failed writes) and renamed into place when complete; and
+the named dimensions netCDF readers see in it.
 
 It imports nothing of the simulation, so every room that writes HDF5 (outputs, winds) uses
 this one writer; every file it writes carries the tool's version at its root.
+
+Named dimensions are HDF5 dimension scales as netCDF-4 lays them out: a one-dimensional
+coordinate dataset named as its dimension (``time``, ``sample``, ``axis``, ...), marked a
+scale, and attached to each axis of the datasets beside it. xarray
+(``open_dataset(path, engine="h5netcdf", group=...)``) then names every axis, instead of
+``phony_dim_*``; plain h5py readers see one more dataset per dimension.
 """
 
 from __future__ import annotations
@@ -10,11 +17,12 @@ from __future__ import annotations
 import contextlib
 import itertools
 import os
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import BinaryIO
 
 import h5py
+import numpy as np
 
 from launchtool import __version__
 from launchtool.outputs.atomic import atomic_path
@@ -113,3 +121,46 @@ def atomic_h5(path: Path, on_disk: bool = False) -> Iterator[h5py.File]:
         h5.close()
     with atomic_path(path) as tmp:
         tmp.write_bytes(image)
+
+
+def dimension(group: h5py.Group, name: str, values: Sequence | np.ndarray | None = None,
+              description: str = "", units: str = "1") -> h5py.Dataset:
+    """The dimension ``name`` of ``group``: its coordinate dataset of that name (written
+    from ``values``, or the group's existing dataset when ``values`` is None), marked a
+    dimension scale. A written coordinate carries ``units`` and ``description``."""
+    if values is not None:
+        data = np.asarray(values)
+        if data.dtype.kind in "OU":
+            data = np.asarray([str(value) for value in data], dtype=h5py.string_dtype())
+        coordinate = group.create_dataset(name, data=data)
+        coordinate.attrs["units"] = units
+        if description:
+            coordinate.attrs["description"] = description
+    else:
+        coordinate = group[name]
+    coordinate.make_scale(name)
+    return coordinate
+
+
+def attach_dimensions(dataset: h5py.Dataset, *names: str) -> None:
+    """Name each axis of ``dataset`` by a dimension (:func:`dimension`) of its group, in
+    order; a dataset's own dimension is left alone (a scale names itself)."""
+    if dataset.is_scale:
+        return
+    if len(names) != dataset.ndim:
+        raise ValueError(f"{dataset.name}: {dataset.ndim} axes, dimensions {names}")
+    group = dataset.parent
+    for axis, name in enumerate(names):
+        scale = group[name]
+        if scale.shape[0] != dataset.shape[axis]:
+            raise ValueError(f"{dataset.name}: axis {axis} has {dataset.shape[axis]} values, "
+                             f"dimension {name} {scale.shape[0]}")
+        dataset.dims[axis].attach_scale(scale)
+
+
+def attach_along(group: h5py.Group, first: str) -> None:
+    """Every dataset of ``group`` (not a scale) one-dimensional along the dimension
+    ``first``: a table of one value per row (a sample, a draw, a month)."""
+    for dataset in group.values():
+        if isinstance(dataset, h5py.Dataset):
+            attach_dimensions(dataset, first)

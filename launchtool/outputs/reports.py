@@ -28,6 +28,15 @@ def insertion_summary(trajectory: Trajectory) -> dict[str, float | None]:
     return block
 
 
+def altitude_reference(trajectory: Trajectory) -> dict[str, str]:
+    """A report's ``altitude_reference``: what each altitude of its insertion blocks is
+    measured from (``altitude_m`` geodetic; perigee and apogee above the equatorial
+    radius)."""
+    from launchtool.simulation.orbit import altitude_references
+
+    return altitude_references(trajectory.info.mission.environment.earth)
+
+
 def write_json(path: Path, document: dict[str, Any]) -> None:
     """Write a JSON report atomically (NaN-free)."""
     document = {"tool_version": __version__, **document}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from launchtool.simulation.orbit import perigee_reference
 from launchtool.simulation.results import Status, Trajectory
 from launchtool.simulation.targets import Residual, insertion_residuals
 
@@ -23,7 +24,7 @@ def headline(trajectory: Trajectory) -> str:
 def residual_text(residual: Residual) -> str:
     """A target condition or placard: its value against its target or bound."""
     against = "target" if residual.kind == "eq" else "bound"
-    return (f"{residual.name} {residual.value:.6g} ({against} {residual.target:.6g}, "
+    return (f"{residual.name} {residual.value_near_target:.6g} ({against} {residual.target:.6g}, "
             f"tolerance {residual.tolerance:.3g})")
 
 
@@ -48,17 +49,22 @@ def describe(trajectory: Trajectory) -> str:
         lines.append("  the trajectory diverged (non-finite state): no result")
         return "\n".join(lines)
     lines.append(
-        f"  final: altitude {ins['altitude_m'] / 1e3:.3f} km, inertial speed "
+        f"  final: altitude {ins['altitude_m'] / 1e3:.3f} km (geodetic), inertial speed "
         f"{ins['speed_mps']:.2f} m/s, flight-path angle {ins['flight_path_angle_deg']:.4f} deg, "
         f"inclination {ins['inclination_deg']:.3f} deg"
     )
     if math.isfinite(ins["perigee_altitude_m"]):
         lines.append(
             f"  orbit: perigee {ins['perigee_altitude_m'] / 1e3:.2f} km, apogee "
-            f"{ins['apogee_altitude_m'] / 1e3:.2f} km"
+            f"{ins['apogee_altitude_m'] / 1e3:.2f} km "
+            f"({perigee_reference(mission.environment.earth)})"
         )
     if trajectory.status == Status.INSERTED:
         lines.append(f"  propellant margin {trajectory.propellant_margin_kg:.1f} kg")
+    elif trajectory.status == Status.SUBORBITAL:
+        lines.append(
+            f"  cut off short of orbit (suborbital: the perigee is below the surface); "
+            f"propellant left {trajectory.propellant_remaining_kg:.1f} kg")
     elif mission.target is not None:
         lines.append(
             f"  did not reach insertion ({trajectory.status}); propellant left "
@@ -71,7 +77,7 @@ def describe(trajectory: Trajectory) -> str:
         f"{placards.time_max_dynamic_pressure_s:.1f} s; max q-alpha {q_alpha:.0f} Pa rad "
         f"({math.degrees(q_alpha) / 1e3:.2f} kPa deg) at {placards.time_max_q_alpha_s:.1f} s"
     )
-    if mission.target is not None and trajectory.status == Status.INSERTED:
+    if mission.target is not None and trajectory.status.cut_off:
         parts = []
         for residual in insertion_residuals(ins, mission.target):
             mark = "ok" if residual.satisfied else "MISSED"

@@ -24,6 +24,7 @@ from launchtool.simulation.results import (
     PhaseRecord,
     Placards,
     Status,
+    cutoff_code,
     event_records,
     phase_records,
     unfired_events,
@@ -41,7 +42,7 @@ class BatchResult:
     :meth:`phases` (the records a single flight's :class:`Trajectory` carries); the arrays
     are the propagator's own outputs."""
 
-    status_codes: np.ndarray  # (N,) the kernel's end code of each case
+    status_codes: np.ndarray  # (N,) the end code of each case (the kernel's, cutoff_code's)
     time_s: np.ndarray  # (N,) when each case ended
     state: np.ndarray  # (N, n_state) where
     summary: np.ndarray  # (N, SU_SIZE) the propagator's placard summary
@@ -125,4 +126,7 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
     else:
         for k, case in enumerate(cases):
             _fly_case(case, y0s[k], float(t0), int(first_phase), ign0, k, *outputs)
+    for k, case in enumerate(cases):
+        result.status_codes[k] = cutoff_code(int(result.status_codes[k]), result.state[k],
+                                             case.earth)
     return result

@@ -17,6 +17,28 @@ def ellipsoid(earth: EarthModel) -> tuple[float, float]:
     return earth.equatorial_radius_m, earth.flattening
 
 
+def perigee_reference(earth: EarthModel) -> str:
+    """What the perigee and apogee altitudes are measured from, in a few words."""
+    a_ref, f = ellipsoid(earth)
+    return (f"above the equatorial radius, {a_ref / 1e3:.3f} km" if f > 0.0
+            else f"above the sphere's radius, {a_ref / 1e3:.3f} km")
+
+
+def altitude_references(earth: EarthModel) -> dict[str, str]:
+    """The reference of each altitude :func:`orbit_conditions` gives, by key: what a report
+    states beside them (a geodetic altitude of the final state, and perigee and apogee
+    altitudes that are radii less the equatorial radius)."""
+    a_ref, f = ellipsoid(earth)
+    surface = (f"the ellipsoid (equatorial radius {a_ref:.1f} m, flattening 1/{1.0 / f:.9g})"
+               if f > 0.0 else f"the sphere of radius {a_ref:.1f} m")
+    radius = "the equatorial radius" if f > 0.0 else "the sphere's radius"
+    return {
+        "altitude_m": f"geodetic: height of the final state (the cutoff) above {surface}",
+        "perigee_altitude_m": f"osculating perigee radius less {radius} ({a_ref:.1f} m)",
+        "apogee_altitude_m": f"osculating apogee radius less {radius} ({a_ref:.1f} m)",
+    }
+
+
 def _cross(a, b) -> np.ndarray:
     """Cross product of two 3-vectors (np.cross costs ~30 us of array handling)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],

@@ -16,6 +16,7 @@ from enum import StrEnum
 import numpy as np
 
 from launchtool.dynamics.channels import CHANNELS
+from launchtool.environment.earth import Earth
 from launchtool.guidance.phase_start import (
     PS_G_CONVERGED,
     PS_HEATING,
@@ -34,9 +35,12 @@ class Status(StrEnum):
 
     A member equals its name as a string (``Status.INSERTED == "inserted"``), which is how
     reports and HDF5 attributes spell it; :attr:`code` is the integer a table of samples
-    stores, the kernel's own code for a flight's end."""
+    stores, the kernel's own code for a flight's end (``SUBORBITAL`` is the kernel's
+    insertion code read with the orbit it left: :func:`cutoff_code`)."""
 
     RUNNING = "running"
+    # The final burn was cut off into an orbit: its perigee above the Earth's surface
+    # (the target's tolerances are a separate question).
     INSERTED = "inserted"
     IMPACT = "impact"
     DIVERGED = "diverged"
@@ -50,6 +54,10 @@ class Status(StrEnum):
     # Never the end of a flight: a flight-day sample whose measured wind no first-stage
     # design flies within the placards (dispersions --procedure flight_day): not launched.
     NO_GO = "no_go"
+    # The final burn was cut off (the insertion criterion was met) on a path that comes
+    # back down: its perigee below the Earth's surface (reported as "inserted"
+    # before this word was added).
+    SUBORBITAL = "suborbital"
 
     @property
     def code(self) -> int:
@@ -66,6 +74,12 @@ class Status(StrEnum):
         """Inserted (the target's tolerances are a separate question)."""
         return self is Status.INSERTED
 
+    @property
+    def cut_off(self) -> bool:
+        """The final burn was cut off, into an orbit or not (inserted or suborbital): the
+        flight has a propellant margin and insertion conditions."""
+        return self in CUTOFF_STATUSES
+
 
 _CODES = {
     Status.RUNNING: propagator.STATUS_RUNNING,
@@ -79,9 +93,40 @@ _CODES = {
 }
 _CODES[Status.NOT_CONVERGED] = max(_CODES.values()) + 1
 _CODES[Status.NO_GO] = max(_CODES.values()) + 1
+_CODES[Status.SUBORBITAL] = max(_CODES.values()) + 1  # after the others: tables keep theirs
 _BY_CODE = {code: status for status, code in _CODES.items()}
 #: Every status in code order: ``STATUS_NAMES[code]`` (HDF5's ``status_names`` attribute).
 STATUS_NAMES: tuple[str, ...] = tuple(str(_BY_CODE[c]) for c in range(len(_BY_CODE)))
+
+#: The statuses of a flight whose final burn was cut off (:attr:`Status.cut_off`).
+CUTOFF_STATUSES: tuple[Status, ...] = (Status.INSERTED, Status.SUBORBITAL)
+#: Their codes, for a table's ``status`` column.
+CUTOFF_CODES: tuple[int, ...] = tuple(status.code for status in CUTOFF_STATUSES)
+
+
+def cutoff_code(code: int, state: np.ndarray, earth: Earth) -> int:
+    """The status code of a flight that ended with the kernel's ``code`` at ``state``
+    (ECI position and velocity first): an insertion whose osculating orbit has its
+    perigee below the Earth's surface (the equatorial radius, the reference of the
+    reports' perigee altitude), and that is bound or descending, is suborbital; every
+    other code is the kernel's."""
+    if code != propagator.STATUS_INSERTED:
+        return int(code)
+    rx, ry, rz, vx, vy, vz = (float(state[i]) for i in range(6))
+    r2 = rx * rx + ry * ry + rz * rz
+    v2 = vx * vx + vy * vy + vz * vz
+    radial = rx * vx + ry * vy + rz * vz  # r . v
+    h2 = r2 * v2 - radial * radial  # |r x v|^2
+    mu = earth.mu_m3_s2
+    energy = 0.5 * v2 - mu / math.sqrt(r2)
+    if not (math.isfinite(energy) and math.isfinite(h2)):
+        return int(code)
+    eccentricity = math.sqrt(max(0.0, 1.0 + 2.0 * energy * h2 / (mu * mu)))
+    perigee_radius_m = h2 / (mu * (1.0 + eccentricity))
+    if perigee_radius_m < earth.radius_m and (energy < 0.0 or radial < 0.0):
+        return Status.SUBORBITAL.code
+    return int(code)
+
 
 #: The unit and the description of each channel a :attr:`Trajectory.history` may hold,
 #: by name (from the one channel table the kernels write by): what a writer labels it with.
@@ -197,8 +242,9 @@ class Trajectory:
 
     @property
     def propellant_margin_kg(self) -> float:
-        """Propellant left in the elements burning in the last phase (NaN unless inserted)."""
-        if self.status != Status.INSERTED:
+        """Propellant left in the elements burning in the last phase (NaN unless the final
+        burn was cut off, into an orbit or not)."""
+        if not self.status.cut_off:
             return math.nan
         return self.propellant_remaining_kg
 

@@ -20,6 +20,7 @@ from launchtool.simulation.results import (
     Placards,
     Status,
     Trajectory,
+    cutoff_code,
     event_records,
     phase_records,
     unfired_events,
@@ -110,7 +111,8 @@ def fly(problem: Problem, info: ProblemInfo, record: bool = True,
     )
     layout = problem.layout
     trajectory = Trajectory(
-        status=Status.from_code(status), time_s=float(t_end), state=y_end,
+        status=Status.from_code(cutoff_code(status, y_end, problem.earth)),
+        time_s=float(t_end), state=y_end,
         placards=Placards.from_summary(summary),
         phases=phase_records(info.phase_names, phase_times, steps, phase_ps),
         evaluations=int(summary[SU_EVALUATIONS]), info=info,

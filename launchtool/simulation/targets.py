@@ -48,6 +48,15 @@ class Residual:
         return difference
 
     @property
+    def value_near_target(self) -> float:
+        """The value as a report prints it beside its target: an angle wrapped to within
+        180 deg of the target (a RAAN of -89.99 deg against a target of 269.8 deg reads
+        270.01), any other value as it is."""
+        if self.name in ANGLES and math.isfinite(self.value):
+            return self.target + self.error
+        return self.value
+
+    @property
     def satisfied(self) -> bool:
         """Within tolerance (eq) or at or below the bound (ineq)."""
         if not math.isfinite(self.value):
