@@ -32,6 +32,11 @@ MISSIONS = REPO / "missions"
 # Attributes and report keys that are not figures of the flight.
 VOLATILE = {"tool_version", "input_hash", "wall_s", "samples_per_s", "trajectories_per_s",
             "plan", "steering_sha256", "steering_file", "created", "command", "elapsed_s"}
+# Attributes that label, not figures: the netCDF dimension-scale bookkeeping HDF5 keeps on a
+# dataset (references to its dimensions' datasets, whose values are fingerprinted as
+# datasets of their own) and the texts naming each altitude's reference.
+LABELS = {"DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME", "_Netcdf4Dimid",
+          "_Netcdf4Coordinates", "altitude_reference"}
 DISPERSION_SAMPLES = 200
 MODES = ("open_loop", "retarget", "guided")
 
@@ -57,7 +62,7 @@ def _digest_value(digest: hashlib._Hash, value: object) -> None:
 
 def h5_fingerprints(path: Path, prefix: str) -> dict[str, str]:
     """One digest per dataset (its values and attributes) and one for each group's
-    attributes, volatile attributes left out."""
+    attributes, volatile attributes and labels (:data:`LABELS`) left out."""
     out: dict[str, str] = {}
     with h5py.File(path, "r") as h5:
         def visit(name: str, item: h5py.HLObject) -> None:
@@ -65,7 +70,7 @@ def h5_fingerprints(path: Path, prefix: str) -> dict[str, str]:
             if isinstance(item, h5py.Dataset):
                 _digest_value(digest, item[()])
             for key in sorted(item.attrs):
-                if key not in VOLATILE:
+                if key not in VOLATILE and key not in LABELS:
                     digest.update(key.encode())
                     _digest_value(digest, item.attrs[key])
             out[f"{prefix}:{name}"] = digest.hexdigest()[:16]

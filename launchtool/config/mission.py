@@ -411,7 +411,10 @@ class PitchRateSteering(Strict):
 class LinearTangentSteering(Strict):
     """Linear-tangent law: ``tan(theta) = tan_pitch_start + tan_pitch_rate_per_s * tau``.
 
-    Pitch in the inertial launch frame; yaw as in ``pitch_rate`` (held, or ``yaw_deg``).
+    Pitch in the inertial launch frame, absolute: the phase starts at
+    ``atan(tan_pitch_start)``, not at the previous phase's attitude (the law's constants
+    are the optimum's, its start among them); yaw as in ``pitch_rate`` (held, or
+    ``yaw_deg``).
     """
 
     law: Literal["linear_tangent"] = Field(

@@ -11,6 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from launchtool import __version__
 from launchtool.dispersions.availability import (
     DRAW_UNITS,
@@ -28,7 +30,7 @@ from launchtool.dispersions.statistics import BOUNDS_METHOD
 from launchtool.optimize.day_of_launch import PHYSICAL_REASONS, DayDesign
 from launchtool.outputs.atomic import write_text_atomic
 from launchtool.outputs.availability_plots import plot_availability
-from launchtool.outputs.h5file import atomic_h5
+from launchtool.outputs.h5file import atomic_h5, attach_along, dimension
 from launchtool.outputs.reports import finite_or_none, fmt, markdown_table, write_json
 from launchtool.winds.references import model_origin
 
@@ -233,6 +235,12 @@ def write_availability_h5(path: Path, run: AvailabilityRun, document: dict[str, 
             months.create_dataset(name, data=values).attrs["units"] = unit
         months["main_no_go_reason"] = [block["main_no_go_reason"] or "" for block in blocks]
         months["main_no_go_reason"].attrs["units"] = "name"
+        # Named dimensions for netCDF readers (xarray): a draw's row, and the month.
+        dimension(draws, "draw", np.arange(draws["index"].shape[0]),
+                  "the draw's row (month-major: month, then index)")
+        attach_along(draws, "draw")
+        dimension(months, "month")
+        attach_along(months, "month")
 
 
 def terminal_summary(document: dict[str, Any], out_dir: Path) -> TerminalSummary:

@@ -35,6 +35,7 @@ from launchtool.outputs.dispersion_plots import (
     plot_q_alpha_envelope,
     plot_sensitivity,
 )
+from launchtool.outputs.h5file import attach_along, attach_dimensions, dimension
 from launchtool.outputs.hdf5 import DESCRIPTIONS, UNITS, atomic_h5, write_group
 from launchtool.outputs.reports import write_json
 
@@ -138,6 +139,27 @@ def write_samples_h5(path: Path, run: DispersionRun, q_alpha: TimeMajorCopy) -> 
             raise ResultError(f"{store.folder} holds {written} of {n} samples")
         q_alpha.finish()
         write_group(h5.create_group("nominal"), run.job.nominal)
+        _name_dimensions(h5, table["index"])
+
+
+SAMPLE_DESCRIPTION = "the sample's number (its index)"
+
+
+def _name_dimensions(h5: h5py.File, index: np.ndarray) -> None:
+    """Each group's dimensions: ``sample`` (a coordinate of the samples' numbers) in
+    /samples and beside the per-sample arrays, which also run along their group's
+    ``time`` (netCDF readers, xarray, name the axes so)."""
+    dimension(h5["samples"], "sample", index, SAMPLE_DESCRIPTION)
+    attach_along(h5["samples"], "sample")
+    for name in ("q_alpha_envelope", "histories"):
+        if name not in h5:
+            continue
+        group = h5[name]
+        dimension(group, "time")
+        dimension(group, "sample", index, SAMPLE_DESCRIPTION)
+        for dataset in group.values():
+            if dataset.ndim == 2:
+                attach_dimensions(dataset, "sample", "time")
 
 
 def _per_sample_array(group: h5py.Group, name: str, n: int, column: np.ndarray,

@@ -3,9 +3,11 @@
 The launch frame is fixed in inertial space at liftoff: ``U0`` the geodetic up of the
 launch site, ``D0`` horizontal along the launch azimuth (downrange), ``C0 = D0 x U0`` to
 the right of downrange. Pitch ``theta`` is the elevation of the body axis above the
-D0-C0 plane; yaw ``psi`` its angle from D0 toward C0. Each law starts from the attitude
-the previous phase ended with (``theta_start``, ``psi_start``), so the command is
-continuous across phase boundaries.
+D0-C0 plane; yaw ``psi`` its angle from D0 toward C0. The relative laws (hold,
+pitch_over, pitch_rate) start from the attitude the previous phase ended with
+(``theta_start``, ``psi_start``), so their command is continuous across phase boundaries;
+the absolute ones (linear_tangent's pitch, attitude_table, guided, a given ``yaw_deg``)
+command what their parameters fix (docs/physics_3dof.md, "Steering laws").
 """
 
 from __future__ import annotations

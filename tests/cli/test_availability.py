@@ -38,6 +38,7 @@ from tests.conftest import (
     run_cli,
     run_cli_in_process,
 )
+from tests.netcdf_support import assert_reads_as_netcdf
 from tests.winds_support import CAPE_MODEL, refused
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
@@ -103,6 +104,9 @@ def test_each_verdict_is_the_designers(plan: Path, serial: Path) -> None:
         assert list(h5["draws/reason"].attrs["reason_names"]) == list(REASONS)
         assert all("units" in dataset.attrs for group in ("draws", "months")
                    for dataset in h5[group].values())
+    sizes = assert_reads_as_netcdf(serial / "availability.h5",
+                                   {"draws": {"draw"}, "months": {"month"}})
+    assert sizes == {"draws": {"draw": 2 * SAMPLES}, "months": {"month": 2}}
     assert list(rows["month"]) == [1] * SAMPLES + [7] * SAMPLES
     assert list(rows["index"]) == [*range(SAMPLES)] * 2
     with one_blas_thread():

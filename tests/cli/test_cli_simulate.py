@@ -13,6 +13,7 @@ import pytest
 
 from launchtool.outputs.hdf5 import UNITS
 from tests.conftest import MISSIONS, run_cli
+from tests.netcdf_support import assert_reads_as_netcdf
 
 DESIGN_DATASETS = [
     "time", "position_eci", "velocity_eci", "mass", "altitude", "latitude", "longitude",
@@ -80,6 +81,22 @@ def test_heavy_hdf5_layout_and_units(heavy_run) -> None:
         t = group["time"][:]
         i = int(np.flatnonzero(np.isclose(t, events["jettison fairing"], atol=1e-9))[0])
         assert group["heating_rate"][i] == pytest.approx(1135.0, rel=1e-6)
+
+
+def test_simulate_h5_reads_as_netcdf(heavy_run) -> None:
+    """xarray (h5netcdf) opens the trajectory with named dimensions and units; the
+    reports' altitudes name their reference."""
+    result, out = heavy_run
+    sizes = assert_reads_as_netcdf(out, {"trajectory": {"time", "axis", "element", "event"}})
+    with h5py.File(out) as h5:
+        group = h5["trajectory"]
+        assert sizes["trajectory"]["time"] == group["time"].shape[0]
+        assert list(group["element"].asstr()[:]) == list(group["propellant_remaining"]
+                                                          .attrs["elements"])
+        assert "insertion_perigee_altitude_m: osculating perigee radius less the " \
+               "equatorial radius (6378137.0 m)" in group.attrs["altitude_reference"]
+    assert "altitude 185.127 km (geodetic)" in result.stdout
+    assert "(above the equatorial radius, 6378.137 km)" in result.stdout
 
 
 def test_heavy_max_q_in_expected_band(heavy_run) -> None:

@@ -15,6 +15,7 @@ import yaml
 from launchtool.outputs.plots import COLOURS
 from launchtool.outputs.terminal import compile_notice
 from tests.conftest import MISSIONS, REPO, colour_pixels, run_cli
+from tests.netcdf_support import assert_reads_as_netcdf
 
 FIGURES = ("pitch_attitude.png", "alpha.png", "q_alpha.png", "gimbal.png",
            "attitude_difference.png")
@@ -51,6 +52,13 @@ def test_compare_writes_everything(compare_run) -> None:
             assert h5[group].attrs["model"] == group
             assert h5[group]["pitch_attitude"].attrs["units"] == "rad"
         assert "quaternion" in h5["6dof"] and "gimbal_deflection" in h5["6dof"]
+    trajectory = {"time", "axis", "element", "event"}
+    assert_reads_as_netcdf(out / "compare.h5", {"3dof": trajectory, "enhanced": trajectory,
+                                                "6dof": trajectory | {"quaternion_component"}})
+    assert_reads_as_netcdf(out / "plan_3dof" / "trajectory.h5", {"trajectory": trajectory})
+    document = json.loads((out / "compare.json").read_text())
+    assert set(document["altitude_reference"]) == {"altitude_m", "perigee_altitude_m",
+                                                   "apogee_altitude_m"}
 
 
 @pytest.mark.slow

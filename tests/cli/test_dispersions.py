@@ -28,6 +28,7 @@ from launchtool.dispersions.sampling import (
 from launchtool.dispersions.statistics import minimum_samples
 from launchtool.simulation.results import Status
 from tests.conftest import AWAIT_S, MISSIONS, REPO, await_true, files_opened, run_cli
+from tests.netcdf_support import assert_reads_as_netcdf
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 CAPE_MODEL = REPO / "winds" / "cape_canaveral" / "cape_canaveral_rra2019.h5"  # its plan wind
@@ -159,6 +160,27 @@ def test_sample_mission_end_to_end(sample_run) -> None:
         inserted = group["status"][:] == Status.INSERTED.code
         assert np.all(np.isfinite(group["propellant_margin_kg"][inserted]))
     assert "propellant margin" in result.stdout and "samples/s" in result.stdout
+    sizes = assert_reads_as_netcdf(out / "dispersions.h5", {
+        "samples": {"sample"}, "q_alpha_envelope": {"sample", "time"},
+        "nominal": {"time", "axis", "element", "event"}})
+    assert sizes["samples"]["sample"] == 200
+    assert report["altitude_reference"]["altitude_m"].startswith("geodetic")
+
+
+@pytest.mark.slow
+def test_a_dispersion_set_loads_into_pandas_as_the_readme_says(sample_run) -> None:
+    """The README's three lines: the /samples table as a pandas DataFrame, one row per
+    sample, indexed by the sample's number."""
+    import xarray as xr
+
+    _, out = sample_run
+    samples = xr.open_dataset(out / "dispersions.h5", engine="h5netcdf", group="samples")
+    table = samples.to_dataframe()
+    samples.close()
+    assert list(table.index) == list(range(200)) and table.index.name == "sample"
+    with h5py.File(out / "dispersions.h5") as h5:
+        margin = h5["samples/propellant_margin_kg"][:]
+    assert np.array_equal(table["propellant_margin_kg"].to_numpy(), margin, equal_nan=True)
 
 
 def _steering(sample_run) -> Path:

@@ -34,6 +34,7 @@ from tests.conftest import (
     run_cli,
     run_cli_in_process,
 )
+from tests.netcdf_support import assert_reads_as_netcdf
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 SAMPLES = 16  # 4 chunks of 4
@@ -77,6 +78,9 @@ def test_the_default_is_the_flight_day_and_its_report_is_the_tables(one_worker) 
         assert h5["samples/design_margin_kg"].attrs["units"] == "kg"
         assert list(h5["samples/status"].attrs["status_names"]).count("no_go") == 1
         assert list(h5["samples/no_go_reason"].attrs["reason_names"]) == list(VERDICTS)
+    assert_reads_as_netcdf(out / "dispersions.h5", {
+        "samples": {"sample"}, "q_alpha_envelope": {"sample", "time"},
+        "nominal": {"time", "axis", "element", "event"}})
     go = table["go"] == 1.0
     status = table["status"]
     # A day is go exactly when it was launched; the rest are no-go or not converged.
