@@ -255,7 +255,7 @@ def simulate(
         from launchtool.simulation.targets import trajectory_residuals
 
         missed = [r for r in trajectory_residuals(trajectory) if not r.satisfied]
-        if trajectory.status == Status.SUBORBITAL:
+        if missed and trajectory.status == Status.SUBORBITAL:
             raise ResultError("cut off short of orbit (suborbital), the target missed: "
                               + "; ".join(residual_text(r) for r in missed))
         if missed:

@@ -198,7 +198,7 @@ def run_compare(mission_path: Path, out_dir: Path, steering_path: Path | None = 
             # The upper stages steer themselves from each model's hand-over: the flight is
             # the result, no re-optimisation (docs/guidance.md).
             trajectory = first[model]
-            converged = (trajectory.status == Status.INSERTED
+            converged = (trajectory.status.cut_off
                          and all(r.satisfied for r in trajectory_residuals(trajectory)))
             runs[model] = ModelRun(model, trajectory, None, steering_path, converged)
             continue
@@ -208,7 +208,7 @@ def run_compare(mission_path: Path, out_dir: Path, steering_path: Path | None = 
         problem, info = plan.problem(model, command if model == "6dof" else None)
         problem = CaseBuilder(problem, info, upper).case(result.x)
         trajectory = fly(problem, info, model=model)
-        converged = (result.success and trajectory.status == Status.INSERTED
+        converged = (result.success and trajectory.status.cut_off
                      and all(r.satisfied for r in trajectory_residuals(trajectory)))
         runs[model] = ModelRun(model, trajectory, result, path, converged)
     mission = loaded.mission

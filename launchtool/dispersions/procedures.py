@@ -290,12 +290,15 @@ class Retarget(Procedure):
         evaluation = solved.evaluation
         result = replace(result, retarget_iterations=solved.iterations,
                          trajectories=1 + nlp.counters.trajectories)
-        if not (solved.success and evaluation.status == Status.INSERTED
+        # A converged re-plan whose final burn is cut off, in orbit or not: one that gets
+        # there only past an empty tank is propellant_depleted (a physical failure).
+        if not (solved.success and evaluation.status.cut_off
                 and worst_violation(evaluation) <= 1.0):
             return replace(result, status=Status.NOT_CONVERGED, propellant_margin_kg=math.nan,
                            target_met=False)
         margin = evaluation.margin_kg
-        return replace(result, status=short_or_as_cut_off(margin), propellant_margin_kg=margin,
+        return replace(result, status=short_or_as_cut_off(margin, evaluation.status),
+                       propellant_margin_kg=margin,
                        insertion=Insertion.of(evaluation.conditions, evaluation.time_s),
                        target_met=(target_met(evaluation.conditions, self.info.mission.target)
                                    and not margin < 0.0))

@@ -50,7 +50,6 @@ from launchtool.optimize.variables import (
 from launchtool.simulation.bindings import PHASE_PATH, Binding, apply
 from launchtool.simulation.problem import Problem, compile_mission
 from launchtool.simulation.records import wind_record
-from launchtool.simulation.results import Status
 from launchtool.simulation.run import Trajectory, fly
 
 # The placards the design holds, by their field in a mission's ``placards`` block, and the
@@ -336,7 +335,7 @@ class DayOfLaunchDesigner:
                 x, evaluation = closest_to_feasible(nlp, self.optimizer, x)
                 if self._excess(evaluation):
                     return self._no_go(evaluation, x, iterations, nlp)
-            elif solved.success and evaluation.status == Status.INSERTED:
+            elif solved.success and evaluation.status.cut_off:
                 # Converged within the placards, but the final stage runs dry.
                 return self._no_go(evaluation, x, iterations, nlp)
             # Stopped short (a line search, the iteration limit): once more from there,
@@ -359,7 +358,7 @@ class DayOfLaunchDesigner:
     def _designed(self, solved: OptimizationResult) -> bool:
         """A converged solve that flies to orbit with propellant left, every placard held."""
         evaluation = solved.evaluation
-        return (solved.success and evaluation.status == Status.INSERTED
+        return (solved.success and evaluation.status.cut_off
                 and evaluation.margin_kg >= 0.0 and not self._excess(evaluation))
 
     def _design(self, solved: OptimizationResult, iterations: int, nlp: TrajectoryNLP,
@@ -394,7 +393,7 @@ class DayOfLaunchDesigner:
                 f"{key} {peaks[key]:.6g} at the closest design, {100 * excess[key]:.3g} % "
                 f"above its limit {self.limits[key]:.6g}" for key in sorted(
                     excess, key=lambda key: -excess[key]))
-        elif solved and evaluation.status == Status.INSERTED and evaluation.margin_kg < 0:
+        elif solved and evaluation.status.cut_off and evaluation.margin_kg < 0:
             reason = NoGoReason.PROPELLANT
             detail = (f"every placard held, but the best design needs "
                       f"{-evaluation.margin_kg:.1f} kg more propellant than the final stage "

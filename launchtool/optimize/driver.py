@@ -152,8 +152,9 @@ def _solve_resized(nlp: TrajectoryNLP, settings: OptimizerSettings,
 
 
 def _feasible_optimum(result: OptimizationResult) -> bool:
-    """A converged solve whose optimum is a flight: inserted on target with propellant left."""
-    return (result.success and result.evaluation.status == "inserted"
+    """A converged solve whose optimum is a flight: cut off on target with propellant left
+    (on a target that is an orbit, inserted; a suborbital target is met as asked)."""
+    return (result.success and result.evaluation.status.cut_off
             and result.evaluation.margin_kg >= 0.0 and worst_violation(result.evaluation) <= 1.0)
 
 

@@ -97,7 +97,7 @@ def run_optimize(loaded: LoadedMission | Path, out_dir: Path, model: str = "3dof
     # step sizing with the optimised values (bindings write what the file's values compile to).
     final = fly(builder.case(result.x), info, record=True, model=model)
     residuals = trajectory_residuals(final)
-    converged = (result.success and final.status == "inserted"
+    converged = (result.success and final.status.cut_off  # the target says if it is an orbit
                  and all(r.satisfied for r in residuals))
     if result.success and final.status == "propellant_depleted" and result.evaluation.margin_kg < 0:
         # A KKT point of the NLP, whose margin continues below zero past an empty tank.

@@ -62,7 +62,8 @@ def test_guided_margin_matches_the_optimised_linear_tangent_law(case: str,
     optimum = run_optimize(source, tmp_path / "optimize")
     assert optimum.converged, optimum.result.message
     guided = simulate_file(mission_variant(source, tmp_path, "guided"))
-    assert guided.status == "inserted" and target_met(guided)
+    # (The flat Earth's target is met on a path that would come down: suborbital.)
+    assert guided.status.cut_off and target_met(guided)
     assert abs(guided.propellant_margin_kg - optimum.final.propellant_margin_kg) < 1.0
     # The cutoff is exact: the speed is the target's (or the local circular speed).
     speed = guided.insertion()["speed_mps"]

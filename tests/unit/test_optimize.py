@@ -128,7 +128,7 @@ def test_margin_continues_smoothly_through_zero() -> None:
     for added in extra:
         case = apply(problem, info, [payload], np.array([base + added]))
         trajectory = fly(case, info, record=False)
-        assert trajectory.status == "inserted"
+        assert trajectory.status.cut_off  # (the heaviest short of orbit: suborbital)
         margins.append(trajectory.propellant_margin_kg)
     margins = np.array(margins)
     assert margins[0] > 0.0 > margins[-1]
