@@ -19,7 +19,12 @@ import numpy as np
 from launchtool import __version__
 from launchtool.dispersions.executor import TimeMajorCopy
 from launchtool.dispersions.histories import HISTORY_CHANNELS, HISTORY_STEP_S, PREFIX
-from launchtool.dispersions.report import PLOTS, report_document, report_markdown
+from launchtool.dispersions.report import (
+    PLOTS,
+    report_document,
+    report_markdown,
+    sample_altitude_reference,
+)
 from launchtool.dispersions.run import DispersionRun
 from launchtool.dispersions.samples import STATUSES
 from launchtool.dispersions.statistics import band_block_columns, envelope_band, summarise
@@ -30,6 +35,7 @@ from launchtool.outputs.dispersion_plots import (
     plot_q_alpha_envelope,
     plot_sensitivity,
 )
+from launchtool.outputs.h5file import attach_along, attach_dimensions, dimension
 from launchtool.outputs.hdf5 import DESCRIPTIONS, UNITS, atomic_h5, write_group
 from launchtool.outputs.reports import write_json
 
@@ -94,6 +100,8 @@ def write_samples_h5(path: Path, run: DispersionRun, q_alpha: TimeMajorCopy) -> 
             dataset = samples.create_dataset(name, data=table[name])
             dataset.attrs["units"] = unit
         samples["status"].attrs["status_names"] = [str(status) for status in STATUSES]
+        samples["altitude_m"].attrs["altitude_reference"] = sample_altitude_reference(
+            run.procedure.info)
         for column, attributes in run.procedure.column_attributes().items():
             samples[column].attrs.update(attributes)
         for item in inputs:
@@ -131,6 +139,27 @@ def write_samples_h5(path: Path, run: DispersionRun, q_alpha: TimeMajorCopy) -> 
             raise ResultError(f"{store.folder} holds {written} of {n} samples")
         q_alpha.finish()
         write_group(h5.create_group("nominal"), run.job.nominal)
+        _name_dimensions(h5, table["index"])
+
+
+SAMPLE_DESCRIPTION = "the sample's number (its index)"
+
+
+def _name_dimensions(h5: h5py.File, index: np.ndarray) -> None:
+    """Each group's dimensions: ``sample`` (a coordinate of the samples' numbers) in
+    /samples and beside the per-sample arrays, which also run along their group's
+    ``time`` (netCDF readers, xarray, name the axes so)."""
+    dimension(h5["samples"], "sample", index, SAMPLE_DESCRIPTION)
+    attach_along(h5["samples"], "sample")
+    for name in ("q_alpha_envelope", "histories"):
+        if name not in h5:
+            continue
+        group = h5[name]
+        dimension(group, "time")
+        dimension(group, "sample", index, SAMPLE_DESCRIPTION)
+        for dataset in group.values():
+            if dataset.ndim == 2:
+                attach_dimensions(dataset, "sample", "time")
 
 
 def _per_sample_array(group: h5py.Group, name: str, n: int, column: np.ndarray,

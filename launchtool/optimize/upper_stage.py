@@ -21,7 +21,6 @@ from launchtool.optimize.driver import OptimizationResult, solve_locally, worst_
 from launchtool.optimize.nlp import Counters, TrajectoryNLP
 from launchtool.optimize.variables import VariableBinding, bind_variables
 from launchtool.simulation.problem import Problem, ProblemInfo
-from launchtool.simulation.results import Status
 from launchtool.simulation.run import Handover, Trajectory, handover_at
 
 
@@ -110,10 +109,11 @@ class Replan:
 
 
 def feasible(result: OptimizationResult, placards: bool = True) -> bool:
-    """A converged solve that inserts with every target condition and (``placards``) every
-    placard within tolerance; its margin may be negative (past an empty tank)."""
+    """A converged solve that cuts off (in orbit or not) with every target condition and
+    (``placards``) every placard within tolerance; its margin may be negative (past an
+    empty tank)."""
     evaluation = result.evaluation
-    if not (result.success and evaluation.status == Status.INSERTED):
+    if not (result.success and evaluation.status.cut_off):
         return False
     if placards:
         return worst_violation(evaluation) <= 1.0
