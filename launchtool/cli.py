@@ -273,7 +273,8 @@ def optimize(
 ) -> None:
     """Shape the steering by NLP to maximise the propellant margin at insertion."""
     from launchtool.config.files import load_mission
-    from launchtool.optimize.report import plain_comparison, write_reports
+    from launchtool.optimize.report import objective_attributes, plain_comparison, write_reports
+    from launchtool.optimize.reserve import held_reserve
     from launchtool.optimize.run import run_optimize
     from launchtool.outputs.hdf5 import write_trajectories
     from launchtool.outputs.manifest import FolderRun
@@ -287,6 +288,9 @@ def optimize(
     name = loaded.mission.name
     out_dir = out or default_output(name, "optimize")
     inputs = mission_inputs(loaded)
+    reserve = held_reserve(loaded.mission, mission)  # a bad report: refused before work
+    if reserve is not None and reserve.report is not None:
+        inputs[reserve.report] = "dispersions report"
     _hold(out_dir, "optimize")
     check_output_folder(out_dir, run_files("optimize", model=model), inputs, force)
     terminal.progress(f"optimising {name} ({model}): {ITERATION_COLUMNS}")
@@ -305,13 +309,18 @@ def optimize(
         # The steering (run_optimize) and the reports before the HDF5: a failed HDF5 write
         # loses only the HDF5.
         document = write_reports(outcome, out_dir, extra_markdown, extra_json)
-        write_trajectories(out_dir / "trajectory.h5", {"trajectory": outcome.final})
+        write_trajectories(out_dir / "trajectory.h5", {"trajectory": outcome.final},
+                           objective_attributes(outcome))
     margin = document["propellant_margin_kg"]
     initial = document["initial_propellant_margin_kg"]
+    solved = (f"propellant margin {'n/a' if margin is None else round(margin, 1)} kg "
+              f"(initial guess {'n/a' if initial is None else round(initial, 1)} kg)")
+    if outcome.reserve is not None:
+        payload = document["payload_mass_kg"]
+        solved = (f"payload {'n/a' if payload is None else round(payload, 1)} kg with "
+                  f"the reserve {outcome.reserve.kg:.1f} kg held")
     terminal.result(
-        f"{'converged' if outcome.converged else 'NOT converged'}: propellant margin "
-        f"{'n/a' if margin is None else round(margin, 1)} kg (initial guess "
-        f"{'n/a' if initial is None else round(initial, 1)} kg), "
+        f"{'converged' if outcome.converged else 'NOT converged'}: {solved}, "
         f"{document['iterations']} iterations, {document['function_evaluations']} "
         f"trajectories, {document['wall_s']:.2f} s"
     )

@@ -11,11 +11,11 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field, ValidationError
 
-from launchtool.config.base import Strict
+from launchtool.config.base import MAX_MASS_KG, Strict
 from launchtool.config.loading import (
     InputFiles,
     check_named_path,
@@ -50,6 +50,17 @@ class SteeringFile(Strict):
         default_factory=dict,
         description="per phase name, fields of that phase's steering law and their new "
         "values (default: none)")
+    payload_mass_kg: float | None = Field(
+        default=None, ge=0, le=MAX_MASS_KG,
+        description="replaces the mission's payload_mass_kg (kg; written by an optimisation "
+        "of objective payload: the payload it found; absent: the mission's)")
+    objective: Literal["margin", "payload"] | None = Field(
+        default=None,
+        description="the objective the optimisation that wrote the file solved (not applied)")
+    reserve_kg: float | None = Field(
+        default=None, ge=0, le=MAX_MASS_KG,
+        description="objective payload: the propellant margin it held at insertion (kg; not "
+        "applied)")
 
 
 @dataclass
@@ -92,6 +103,8 @@ def apply_steering(mission: Mission, steering: SteeringFile, steering_path: Path
             raise InputError(str(steering_path), "launch_azimuth_deg",
                              "the mission starts from initial_state, not a launch site")
         data["launch_site"]["azimuth_deg"] = steering.launch_azimuth_deg
+    if steering.payload_mass_kg is not None:
+        data["payload_mass_kg"] = steering.payload_mass_kg
     by_name = {phase["name"]: phase for phase in data["phases"]}
     for name, fields in steering.phases.items():
         if name not in by_name:

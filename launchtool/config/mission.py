@@ -755,12 +755,26 @@ class OptimizerSettings(Strict):
 
 class Optimization(Strict):
     """What the optimiser may change and how it runs. The objective is the propellant
-    margin at insertion; the constraints come from ``target`` and ``placards``."""
+    margin at insertion (``margin``), or the payload with that margin held at a reserve
+    (``payload``); the constraints come from ``target`` and ``placards``."""
 
     variables: list[OptimizationVariable] = Field(
         min_length=1, description="the NLP's variables, in the order of the vector x")
     optimizer: OptimizerSettings = Field(default=OptimizerSettings(),
                                          description="how the NLP is solved")
+    objective: Literal["margin", "payload"] = Field(
+        default="margin",
+        description="margin: maximise the propellant margin at insertion at the mission's "
+        "payload; payload: maximise payload_mass_kg with the propellant margin at insertion "
+        "held at the reserve (reserve_kg or reserve_from; docs/performance.md)")
+    reserve_kg: float | None = Field(
+        default=None, ge=0, le=MAX_MASS_KG,
+        description="objective payload: the propellant margin held at insertion (kg; "
+        "exactly one of reserve_kg and reserve_from)")
+    reserve_from: str | None = Field(
+        default=None, min_length=1,
+        description="objective payload: path of a dispersions report.json, relative to the "
+        "mission file, whose flight performance reserve (fpr_kg) is held")
 
     @model_validator(mode="after")
     def _unique(self) -> Optimization:
@@ -770,6 +784,13 @@ class Optimization(Strict):
             raise ValueError(f"variable names must be unique, got {names}")
         if len(set(targets)) != len(targets):
             raise ValueError("two variables set the same target")
+        given = (self.reserve_kg is not None) + (self.reserve_from is not None)
+        if self.objective == "payload" and given != 1:
+            raise ValueError("objective payload holds a reserve: give exactly one of "
+                             "reserve_kg and reserve_from")
+        if self.objective == "margin" and given:
+            raise ValueError("reserve_kg and reserve_from belong to objective payload (the "
+                             "margin objective maximises the margin itself)")
         return self
 
 

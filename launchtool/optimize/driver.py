@@ -105,24 +105,30 @@ def optimize(nlp: TrajectoryNLP, settings: OptimizerSettings,
             # Stopped: the best converged solve so far, else the interrupted one; either
             # way the run is reported as interrupted.
             result = max((r for _, r in converged), default=solves[-1][1],
-                         key=lambda r: r.evaluation.margin_kg)
+                         key=lambda r: objective_kg(r.evaluation))
             result.interrupted = True
         elif converged:
             # Best margin; on a tie (within the report's 0.1 kg) the earlier solve.
-            best = max(r.evaluation.margin_kg for _, r in converged)
-            result = next(r for _, r in converged if r.evaluation.margin_kg >= best - 0.05)
+            best = max(objective_kg(r.evaluation) for _, r in converged)
+            result = next(r for _, r in converged if objective_kg(r.evaluation) >= best - 0.05)
     result.starts = [
         {"start": label, "converged": _feasible_optimum(r), "status": r.evaluation.status,
          # Negative: insertion only by burning past an empty tank (NLP continuation).
          "margin_kg": r.evaluation.margin_kg if r.evaluation.status == "inserted" else None,
          "iterations": r.iterations, "first_order_optimality": r.optimality,
-         "message": r.message, "x": [float(v) for v in r.x]}
+         "message": r.message, "x": [float(v) for v in r.x],
+         **({"payload_kg": r.evaluation.payload_kg} if nlp.reserve_kg is not None else {})}
         for label, r in solves]
     result.initial = solves[0][1].initial
     result.iterations = sum(r.iterations for _, r in solves)
     result.trajectories = nlp.counters.trajectories
     result.wall_s = time.perf_counter() - begin
     return result
+
+
+def objective_kg(evaluation: Evaluation) -> float:
+    """What the solve maximised: the payload under objective payload, else the margin."""
+    return evaluation.margin_kg if math.isnan(evaluation.payload_kg) else evaluation.payload_kg
 
 
 RESIZE_PASSES = 3  # re-solves with step counts re-frozen at the last optimum, at most
@@ -270,7 +276,8 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
             nlp.counters.history.append((iteration[0], evaluation.margin_kg, worst))
             if progress is not None:
                 # A failed flight's margin is a surrogate, not a margin: shown as n/a.
-                shown = evaluation.margin_kg if evaluation.status == "inserted" else math.nan
+                shown = objective_kg(evaluation) if evaluation.status == "inserted" \
+                    else math.nan
                 progress(iteration[0], shown, worst)
             violations.append(worst)
             if stalled(violations):

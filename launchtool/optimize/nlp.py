@@ -54,6 +54,7 @@ class Evaluation:
     residuals: list[Residual]
     conditions: dict[str, float]
     time_s: float
+    payload_kg: float = math.nan  # objective payload: the payload flown (else NaN)
 
 
 @dataclass
@@ -70,9 +71,17 @@ class TrajectoryNLP:
 
     def __init__(self, problem: Problem, info: ProblemInfo, bindings: list[VariableBinding],
                  freeze_steps: bool = True, handover: Handover | None = None,
-                 continuation: bool = True, counters: Counters | None = None):
+                 continuation: bool = True, counters: Counters | None = None,
+                 reserve_kg: float | None = None):
         self._arguments = (problem, info, freeze_steps, handover, continuation)
         self.info = info
+        # Objective payload (docs/performance.md): the payload binding is a variable, the
+        # margin an equality at the reserve; None: the margin is the objective.
+        self.reserve_kg = reserve_kg
+        self.payload_index = next((j for j, b in enumerate(bindings) if b.kind == "payload"),
+                                  None)
+        if (reserve_kg is None) != (self.payload_index is None):
+            raise ValueError("a reserve is held exactly when the payload is a variable")
         if continuation:
             # The final stage burns on past an empty tank: the margin continues smoothly
             # below zero (see Integration.burn_past_depletion).
@@ -124,7 +133,7 @@ class TrajectoryNLP:
         bindings = [replace(b, initial=float(x))
                     for b, x in zip(self.bindings, x_initial, strict=True)]
         return TrajectoryNLP(problem, info, bindings, freeze_steps, handover, continuation,
-                             self.counters)
+                             self.counters, self.reserve_kg)
 
     def coarser_than_sized(self, x: np.ndarray) -> list[str]:
         """Phases whose frozen step count is below SIZING_SLACK of what the mission's own
@@ -177,7 +186,11 @@ class TrajectoryNLP:
                                            fairing_heat if math.isfinite(fairing_heat) else 0.0,
                                            self.placards)
             margin = self.margin_of(status, y, conditions, phases, batch.events[k])
-            out.append(Evaluation(status, margin, residuals, conditions, t_end))
+            payload = math.nan
+            if self.reserve_kg is not None:
+                residuals.append(reserve_residual(margin, self.reserve_kg))
+                payload = float(xs[k, self.payload_index])
+            out.append(Evaluation(status, margin, residuals, conditions, t_end, payload))
         return out
 
     def margin_of(self, status: Status, y: np.ndarray, conditions: dict[str, float],
@@ -248,14 +261,26 @@ class TrajectoryNLP:
         ineq = [r.scaled() for r in evaluation.residuals
                 if r.kind == "ineq" and r.name not in self.implied]
         n_eq = len([name for name in insertion_residuals_names(self.target)
-                    if name not in self.implied])
+                    if name not in self.implied]) + (self.reserve_kg is not None)
         if len(eq) != n_eq:  # non-finite end state: push hard but finitely
             eq = [SCALED_CLIP] * n_eq
         eq = soft_clip(np.nan_to_num(np.array(eq, dtype=float), nan=SCALED_CLIP,
                                      posinf=1e12, neginf=-1e12))
         ineq = soft_clip(np.nan_to_num(np.array(ineq, dtype=float), nan=-SCALED_CLIP,
                                        posinf=1e12, neginf=-1e12))
+        if self.reserve_kg is not None:
+            return -evaluation.payload_kg / margin_scale_kg, eq, ineq
         return -evaluation.margin_kg / margin_scale_kg, eq, ineq
+
+
+RESERVE_RESIDUAL = "propellant_margin_kg"  # the equality of objective payload
+RESERVE_TOLERANCE_KG = 1.0  # how far the margin may miss the reserve and count as held
+
+
+def reserve_residual(margin_kg: float, reserve_kg: float) -> Residual:
+    """Objective payload's equality: the propellant margin at insertion held at the reserve
+    (a failed flight's margin is its continuous surrogate, see margin_of)."""
+    return Residual(RESERVE_RESIDUAL, "eq", margin_kg, reserve_kg, RESERVE_TOLERANCE_KG)
 
 
 def ended_in_flight(record: PhaseRecord) -> bool:

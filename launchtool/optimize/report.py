@@ -28,6 +28,8 @@ def report_document(outcome: OptimizeOutcome) -> dict[str, Any]:
     return {
         "mission": final.info.mission.name,
         "model": final.model,
+        "objective": outcome.objective,
+        **objective_block(outcome),
         "converged": outcome.converged,
         "status": final.status,
         "optimizer": settings.optimizer.method,
@@ -75,6 +77,28 @@ def report_document(outcome: OptimizeOutcome) -> dict[str, Any]:
     }
 
 
+def objective_block(outcome: OptimizeOutcome) -> dict[str, Any]:
+    """Objective payload: the payload found (null unless converged) and the reserve held
+    with its source; nothing under objective margin."""
+    reserve = outcome.reserve
+    if reserve is None:
+        return {}
+    return {"payload_mass_kg": outcome.payload_kg if outcome.converged else None,
+            "last_point_payload_mass_kg": outcome.payload_kg,
+            "reserve_kg": reserve.kg,
+            "reserve_source": "optimization.reserve_kg" if reserve.report is None
+            else f"flight performance reserve of {reserve.report}"}
+
+
+def objective_attributes(outcome: OptimizeOutcome) -> dict[str, Any]:
+    """What trajectory.h5 says of the objective (objective payload only)."""
+    block = objective_block(outcome)
+    if not block:
+        return {}
+    return {"objective": "payload", "payload_mass_kg": outcome.payload_kg,
+            "reserve_kg": block["reserve_kg"], "reserve_source": block["reserve_source"]}
+
+
 def report_markdown(document: dict[str, Any], extra: str = "") -> str:
     """report.md: the same for a person."""
     verdict = "converged" if document["converged"] else "NOT converged"
@@ -92,7 +116,12 @@ def report_markdown(document: dict[str, Any], extra: str = "") -> str:
         f"Propellant margin at insertion: **{fmt(margin, 1)} kg** "
         f"(initial guess: {fmt(initial, 1)} kg, {document['initial_status']}).",
     ]
-    if margin is not None and initial is not None:
+    if document.get("objective") == "payload":
+        lines[-1:] = [f"Objective **payload**: payload **{fmt(document['payload_mass_kg'], 1)} "
+                      f"kg** with the propellant margin at insertion held at the reserve "
+                      f"{fmt(document['reserve_kg'], 1)} kg ({document['reserve_source']}); "
+                      f"margin flown {fmt(margin, 1)} kg."]
+    if margin is not None and initial is not None and document.get("objective") != "payload":
         lines.append(f"Margin gained over the initial guess: **{margin - initial:+.1f} kg**.")
     solves = document.get("local_solves") or []
     if len(solves) > 1:

@@ -12,11 +12,13 @@ import yaml
 from launchtool.config.files import LoadedMission, load_mission
 from launchtool.errors import InputError
 from launchtool.optimize.driver import OptimizationResult, ProgressCallback, optimize
-from launchtool.optimize.nlp import TrajectoryNLP
+from launchtool.optimize.nlp import TrajectoryNLP, reserve_residual
+from launchtool.optimize.reserve import Reserve, held_reserve
 from launchtool.optimize.variables import (
     CaseBuilder,
     VariableBinding,
     bind_variables,
+    payload_variable,
     steering_document,
 )
 from launchtool.outputs.atomic import write_text_atomic
@@ -39,6 +41,18 @@ class OptimizeOutcome:
     steering_path: Path
     # What steering_path holds, as `simulate --steering` reads it (apply it in memory).
     steering: dict[str, object] = field(default_factory=dict)
+    reserve: Reserve | None = None  # objective payload: the margin held (None: margin)
+
+    @property
+    def objective(self) -> str:
+        """The objective solved: margin or payload."""
+        return "margin" if self.reserve is None else "payload"
+
+    @property
+    def payload_kg(self) -> float:
+        """The payload flown at the result (the mission's under objective margin)."""
+        return self.final.info.mission.payload_mass_kg if self.reserve is None else float(
+            self.result.x[-1])
 
 
 def check_optimisable(info_mission, mission_path: Path) -> None:
@@ -75,6 +89,12 @@ def run_optimize(loaded: LoadedMission | Path, out_dir: Path, model: str = "3dof
     mission = info.mission
     check_optimisable(mission, mission_path)
     bindings = bind_variables(mission, problem, info)
+    assert mission.optimization is not None
+    settings = mission.optimization.optimizer
+    reserve = held_reserve(mission, mission_path)
+    if reserve is not None:  # objective payload: the payload is the last variable
+        bindings.append(payload_variable(mission, problem, info,
+                                         scale_kg=settings.margin_scale_kg))
     builder = CaseBuilder(problem, info, bindings)
     initial_x = np.array([b.initial for b in bindings])
     write_text_atomic(out_dir / "initial_steering.yaml",
@@ -82,14 +102,15 @@ def run_optimize(loaded: LoadedMission | Path, out_dir: Path, model: str = "3dof
                                                  sort_keys=False),
                                   f"optimize {model}, {mission.name}: the initial guess"))
     initial = fly(builder.case(initial_x), info, record=False, model=model)
-    nlp = TrajectoryNLP(problem, info, bindings)
-    assert mission.optimization is not None
-    settings = mission.optimization.optimizer
+    nlp = TrajectoryNLP(problem, info, bindings,
+                        reserve_kg=None if reserve is None else reserve.kg)
     if starts is not None:
         settings = settings.model_copy(update={"starts": starts})
     result = optimize(nlp, settings, progress, log)
     steering_path = out_dir / "optimized_steering.yaml"
     steering = steering_document(mission, bindings, result.x)
+    if reserve is not None:  # the file says what it is the optimum of
+        steering = {**steering, "objective": "payload", "reserve_kg": reserve.kg}
     write_text_atomic(steering_path,
                       marked_yaml(yaml.safe_dump(steering, sort_keys=False),
                                   f"optimize {model}, {mission.name}: the optimised steering"))
@@ -97,6 +118,8 @@ def run_optimize(loaded: LoadedMission | Path, out_dir: Path, model: str = "3dof
     # step sizing with the optimised values (bindings write what the file's values compile to).
     final = fly(builder.case(result.x), info, record=True, model=model)
     residuals = trajectory_residuals(final)
+    if reserve is not None:  # the payload's equality, reported beside the target's
+        residuals.append(reserve_residual(final.propellant_margin_kg, reserve.kg))
     converged = (result.success and final.status == "inserted"
                  and all(r.satisfied for r in residuals))
     if result.success and final.status == "propellant_depleted" and result.evaluation.margin_kg < 0:
@@ -106,4 +129,4 @@ def run_optimize(loaded: LoadedMission | Path, out_dir: Path, model: str = "3dof
             f"than the final stage holds: other steering does better; search more starts "
             f"(--starts 4, docs/optimization.md) or start closer [{result.message}]")
     return OptimizeOutcome(result, bindings, initial, final, residuals, converged,
-                           steering_path, steering)
+                           steering_path, steering, reserve)

@@ -75,6 +75,24 @@ def _initial(variable: OptimizationVariable, current: float, file: str, k: int,
     return float(value)
 
 
+PAYLOAD_VARIABLE = "payload_mass_kg"
+
+
+def payload_variable(mission: Mission, problem: Problem, info: ProblemInfo,
+                     initial_kg: float | None = None, scale_kg: float = 1000.0
+                     ) -> VariableBinding:
+    """The payload as a variable of the NLP (objective payload): from ``initial_kg`` (else
+    the mission's payload), between zero and the mission's payload plus every element's
+    propellant (no heavier payload can be carried), seen by the NLP in ``scale_kg``."""
+    start = mission.payload_mass_kg if initial_kg is None else float(initial_kg)
+    upper = mission.payload_mass_kg + sum(e.propellant_mass_kg for e in info.vehicle.elements)
+    variable = OptimizationVariable(name=PAYLOAD_VARIABLE, target=PAYLOAD_VARIABLE,
+                                    lower=0.0, upper=max(upper, start + 1.0), scale=scale_kg)
+    binding = bind(mission, problem, info, PAYLOAD_VARIABLE, str(info.mission_path),
+                   "payload_mass_kg")
+    return VariableBinding(variable, binding, start)
+
+
 class CaseBuilder:
     """Writes vectors of variable values (physical units) into per-case problems."""
 
@@ -102,6 +120,9 @@ def steering_document(mission: Mission, bindings: list[VariableBinding], x: np.n
         binding = bound.binding
         if binding.kind == "azimuth":
             document["launch_azimuth_deg"] = float(value)
+            continue
+        if binding.kind == "payload":
+            document["payload_mass_kg"] = float(value)
             continue
         entry = phases.setdefault(binding.phase_name, {})
         if binding.kind == "table":

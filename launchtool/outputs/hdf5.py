@@ -44,8 +44,11 @@ def write_group(group: h5py.Group, trajectory: Trajectory) -> None:
         group.attrs[f"insertion_{key}"] = value if math.isfinite(value) else np.nan
 
 
-def write_trajectories(path: Path, groups: dict[str, Trajectory]) -> None:
-    """Write one file with a group per trajectory, atomically."""
+def write_trajectories(path: Path, groups: dict[str, Trajectory],
+                       attributes: dict[str, object] | None = None) -> None:
+    """Write one file with a group per trajectory, atomically; ``attributes`` go on the
+    root (what the run solved, say)."""
     with atomic_h5(path) as h5:
+        h5.attrs.update(attributes or {})
         for name, trajectory in groups.items():
             write_group(h5.create_group(name), trajectory)
