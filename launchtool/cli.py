@@ -604,6 +604,85 @@ def availability(
     terminal.result(summary.headline, "\n".join(summary.lines))
 
 
+@command
+def performance(
+    mission: MissionArg,
+    altitude_km: Annotated[str | None, typer.Option(
+        metavar="START:STOP:STEP|A,B", help="Circular-orbit altitudes (km): a range with both "
+        "ends, 150:600:50, or a list (default: the mission's target altitude)")] = None,
+    inclination_deg: Annotated[str | None, typer.Option(
+        metavar="A,B|START:STOP:STEP", help="Inclinations (deg), each at or above the site's "
+        "latitude; the launch azimuth follows (default: the mission's launch azimuth)")
+    ] = None,
+    reserve_kg: Annotated[float | None, typer.Option(
+        metavar="R", help="Propellant margin held at insertion (kg)")] = None,
+    reserve_from: Annotated[Path | None, typer.Option(
+        metavar="REPORT.json", help="Hold the flight performance reserve of a dispersions "
+        "report.json")] = None,
+    model: Annotated[str, typer.Option(metavar="3dof|enhanced",
+                                       help="Model to optimise each point in")] = "3dof",
+    workers: Annotated[int | None, typer.Option(
+        metavar="K", min=1, help="Worker processes (default: all cores, one per line)")
+    ] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        metavar="ADDRESS|local:N", help="Solve on a Dask cluster: a scheduler's address "
+        "(tcp://host:8786), or local:N for N local workers")] = None,
+    out: FolderOption = None,
+    resume: Annotated[bool, typer.Option("--resume",
+                                         help="Finish an interrupted run")] = False,
+    force: ForceOption = False,
+) -> None:
+    """Payload against orbit altitude and inclination, the reserve held at insertion."""
+    from launchtool.dispersions.executor import check_executor
+    from launchtool.outputs.manifest import FolderRun, check_steering_source
+    from launchtool.outputs.safety import SCRATCH_FOLDERS, check_output_folder, run_files
+    from launchtool.performance.report import terminal_summary, write_performance
+    from launchtool.performance.sweep import (
+        load_performance_inputs,
+        performance_hash,
+        performance_settings,
+        run_performance,
+    )
+
+    _check_model(model, OPTIMISABLE_MODELS, "cannot optimise")
+    check_executor(scheduler, workers)
+    terminal.watch_compilation(cores=1)
+    inputs = load_performance_inputs(mission, reserve_kg, reserve_from)
+    settings = performance_settings(inputs, altitude_km, inclination_deg, model)
+    out_dir = out or default_output(inputs.loaded.mission.name, "performance")
+    roles = inputs.roles()
+    _hold(out_dir, "performance")
+    check_output_folder(out_dir, run_files("performance"), roles, force,
+                        SCRATCH_FOLDERS["performance"])
+    if reserve_from is not None:  # a report its run folder does not vouch for is refused
+        check_steering_source(reserve_from, inputs.files.data(reserve_from))
+    bar = _SampleProgress()
+    try:
+        with FolderRun(out_dir, "performance", roles,
+                       input_hash=performance_hash(inputs, settings)):
+            run = run_performance(inputs, settings, out_dir, workers=workers, resume=resume,
+                                  scheduler=scheduler, progress=bar.update,
+                                  log=terminal.progress)
+            bar.stop()
+            try:
+                document = write_performance(run, out_dir)
+            except OutputError as error:
+                error.problem += "; the points are kept: --resume writes the files"
+                raise
+    except interruption.SignalStopError as stop:
+        bar.stop()
+        terminal.error(f"interrupted ({stop}); the finished lines are kept in "
+                       f"{out_dir / '.chunks'}: run the same command with --resume to finish")
+        raise typer.Exit(ExitStatus.INTERRUPTED) from None
+    finally:
+        bar.stop()
+    summary = terminal_summary(document, out_dir)
+    terminal.result(summary.headline, "\n".join(summary.lines))
+    if not document["points_converged"]:
+        raise ResultError(f"none of the {len(document['points'])} points converged (each is "
+                          "marked in the table with the optimiser's message)")
+
+
 class _SampleProgress:
     """The samples' progress bar: done of total, samples/s of this run's flights, ETA."""
 

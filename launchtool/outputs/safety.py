@@ -44,8 +44,11 @@ _COMPARE_FILES = ("compare.h5", "compare.json", "compare.md", "pitch_attitude.pn
 _DISPERSIONS_FILES = ("dispersions.h5", "report.json", "report.md", "margin_distribution.png",
                       "q_alpha_envelope.png", "sensitivity.png", "insertion_scatter.png")
 _AVAILABILITY_FILES = ("availability.h5", "report.json", "report.md", "availability.png")
+_PERFORMANCE_FILES = ("report.json", "report.md", "performance.csv", "performance.h5",
+                      "payload.png")
 # Emptied by a fresh run.
-SCRATCH_FOLDERS = {"dispersions": (".chunks",), "availability": (".chunks",)}
+SCRATCH_FOLDERS = {"dispersions": (".chunks",), "availability": (".chunks",),
+                   "performance": (".chunks",)}
 
 
 def run_files(command: str, *, model: str = "3dof", steering_given: bool = False,
@@ -63,6 +66,8 @@ def run_files(command: str, *, model: str = "3dof", steering_given: bool = False
         return [*own, *([] if steering_given else plan)]
     if command == "availability":
         return [*_AVAILABILITY_FILES, *([] if steering_given else plan)]
+    if command == "performance":
+        return list(_PERFORMANCE_FILES)
     raise ValueError(f"no folder outputs for {command!r}")
 
 

@@ -1,0 +1,169 @@
+"""One point of a performance sweep: the mission re-targeted to a circular orbit of one
+altitude and inclination, its payload maximised with the reserve held (objective payload of
+``launchtool.optimize``, docs/performance.md).
+
+A point is solved from a warm start, the converged solution of its neighbour (the same
+variables by their mission paths, the payload too), else from the mission's own values. Its
+convergence is the optimiser's (SLSQP's KKT test) and the replayed flight's: inserted, every
+target condition, placard and the reserve within its tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from launchtool.config.files import LoadedMission
+from launchtool.config.mission import Mission, OptimizationVariable
+from launchtool.errors import InputError
+from launchtool.optimize.driver import optimize
+from launchtool.optimize.nlp import TrajectoryNLP, reserve_residual
+from launchtool.optimize.variables import (
+    CaseBuilder,
+    VariableBinding,
+    bind_variables,
+    payload_variable,
+)
+from launchtool.performance.grid import launch_azimuth_deg
+from launchtool.simulation.bindings import AZIMUTH, bind
+from launchtool.simulation.problem import compile_mission
+from launchtool.simulation.results import Status
+from launchtool.simulation.run import fly
+from launchtool.simulation.targets import trajectory_residuals
+
+AZIMUTH_SPAN_DEG = 10.0  # the azimuth variable's bounds: this either side of the estimate
+AZIMUTH_VARIABLE = "launch_azimuth"
+
+
+def check_sweepable(mission: Mission, source: str) -> None:
+    """A sweep re-targets the altitude of a circular orbit, from a launch site: the mission
+    needs a launch site, a target by altitude (not by the orbit's elements) and steering
+    variables."""
+    target = mission.target
+    if mission.launch_site is None:
+        raise InputError(source, "launch_site", "performance sweeps launches: the mission "
+                         "starts from initial_state")
+    if target is None or not mission.phases[-1].end.insertion or target.altitude_m is None:
+        raise InputError(source, "target", "performance re-targets a circular orbit's "
+                         "altitude: give target.altitude_m and a last phase that ends at "
+                         "insertion")
+    if target.cutoff() == "energy" or target.inertial_speed_mps is not None:
+        raise InputError(source, "target", "performance flies circular orbits (cut off at "
+                         "the local circular speed): drop the orbit's size and "
+                         "inertial_speed_mps from the target")
+    if mission.optimization is None or not any(v.optimize for v in
+                                               mission.optimization.variables):
+        raise InputError(source, "optimization.variables", "performance optimises the "
+                         "steering: the mission declares no variable with optimize: true")
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """A point of the grid: a circular orbit."""
+
+    altitude_km: float
+    inclination_deg: float  # NaN: the mission's own launch azimuth, the inclination free
+
+    @property
+    def held_inclination(self) -> bool:
+        """The inclination is a target (else the launch azimuth is the mission's)."""
+        return not math.isnan(self.inclination_deg)
+
+
+@dataclass
+class PointSolution:
+    """What one point's solve found."""
+
+    converged: bool
+    payload_kg: float  # the last point's payload (a result only when converged)
+    margin_kg: float  # propellant margin flown at insertion (the reserve when converged)
+    optimality: float
+    active: list[str]
+    iterations: int
+    trajectories: int
+    message: str
+    status: str
+    azimuth_deg: float
+    inclination_flown_deg: float
+    altitude_flown_km: float
+    max_dynamic_pressure_Pa: float
+    max_q_alpha_Pa_rad: float
+    values: dict[str, float] = field(default_factory=dict)  # every variable by mission path
+
+
+def point_mission(mission: Mission, orbit: Orbit, azimuth_deg: float | None) -> Mission:
+    """The mission aimed at ``orbit``: the target's altitude (and inclination), the launch
+    azimuth ``azimuth_deg`` (None: the mission's)."""
+    assert mission.target is not None and mission.launch_site is not None
+    target = mission.target.model_copy(update={
+        "altitude_m": orbit.altitude_km * 1e3,
+        **({"inclination_deg": orbit.inclination_deg} if orbit.held_inclination else {})})
+    site = mission.launch_site
+    if azimuth_deg is not None:
+        site = site.model_copy(update={"azimuth_deg": azimuth_deg})
+    return mission.model_copy(update={"target": target, "launch_site": site})
+
+
+def estimated_azimuth_deg(loaded: LoadedMission, orbit: Orbit, model: str) -> float:
+    """The launch azimuth that reaches the orbit's inclination, estimated before any flight
+    (:func:`~launchtool.performance.grid.launch_azimuth_deg` with the mission's Earth)."""
+    site = loaded.mission.launch_site
+    assert site is not None
+    problem, _ = compile_mission(loaded, model)
+    earth = problem.earth
+    radius = earth.radius_m + orbit.altitude_km * 1e3
+    site_speed = earth.rotation_rate_rad_s * (earth.radius_m + site.altitude_m) * math.cos(
+        math.radians(site.latitude_deg))
+    return launch_azimuth_deg(orbit.inclination_deg, site.latitude_deg,
+                              math.sqrt(earth.mu_m3_s2 / radius), site_speed)
+
+
+def solve_point(loaded: LoadedMission, model: str, orbit: Orbit, reserve_kg: float,
+                warm: PointSolution | None, azimuth_deg: float | None) -> PointSolution:
+    """Maximise the payload to ``orbit`` with the margin held at ``reserve_kg``, from
+    ``warm`` (a neighbour's solution) or the mission's values; ``azimuth_deg`` is the
+    estimated launch azimuth of a held inclination (None: the mission's azimuth, fixed)."""
+    mission = point_mission(loaded.mission, orbit, azimuth_deg)
+    point = replace(loaded, mission=mission)
+    problem, info = compile_mission(point, model)
+    bindings = bind_variables(mission, problem, info)
+    source = str(loaded.mission_path)
+    if orbit.held_inclination and not any(b.kind == "azimuth" for b in bindings):
+        assert azimuth_deg is not None
+        variable = OptimizationVariable(name=AZIMUTH_VARIABLE, target=AZIMUTH,
+                                        lower=azimuth_deg - AZIMUTH_SPAN_DEG,
+                                        upper=azimuth_deg + AZIMUTH_SPAN_DEG)
+        bindings.append(VariableBinding(variable, bind(mission, problem, info, AZIMUTH,
+                                                       source, "launch_site.azimuth_deg"),
+                                        azimuth_deg))
+    assert mission.optimization is not None
+    settings = mission.optimization.optimizer.model_copy(update={"starts": 1})
+    bindings.append(payload_variable(mission, problem, info,
+                                     scale_kg=settings.margin_scale_kg))
+    if warm is not None:
+        bindings = [replace(b, initial=float(np.clip(warm.values.get(b.binding.path,
+                                                                     b.initial),
+                                                     b.variable.lower, b.variable.upper)))
+                    for b in bindings]
+    nlp = TrajectoryNLP(problem, info, bindings, reserve_kg=reserve_kg)
+    result = optimize(nlp, settings)
+    final = fly(CaseBuilder(problem, info, bindings).case(result.x), info, record=False,
+                model=model)
+    residuals = trajectory_residuals(final)
+    residuals.append(reserve_residual(final.propellant_margin_kg, reserve_kg))
+    converged = (result.success and not result.interrupted and final.status == Status.INSERTED
+                 and all(r.satisfied for r in residuals))
+    insertion = final.insertion()
+    values = {b.binding.path: float(x) for b, x in zip(bindings, result.x, strict=True)}
+    return PointSolution(
+        converged=converged, payload_kg=float(result.x[-1]),
+        margin_kg=float(final.propellant_margin_kg), optimality=float(result.optimality),
+        active=list(result.active or []), iterations=result.iterations,
+        trajectories=result.trajectories, message=result.message, status=str(final.status),
+        azimuth_deg=values.get(AZIMUTH, mission.launch_site.azimuth_deg),
+        inclination_flown_deg=float(insertion["inclination_deg"]),
+        altitude_flown_km=float(insertion["altitude_m"]) / 1e3,
+        max_dynamic_pressure_Pa=float(final.placards.max_dynamic_pressure_Pa),
+        max_q_alpha_Pa_rad=float(final.placards.max_q_alpha_Pa_rad), values=values)
