@@ -28,7 +28,7 @@ from launchtool.optimize.variables import (
 )
 from launchtool.performance.grid import launch_azimuth_deg
 from launchtool.simulation.bindings import AZIMUTH, bind
-from launchtool.simulation.problem import compile_mission
+from launchtool.simulation.problem import Problem, ProblemInfo, compile_mission
 from launchtool.simulation.results import Status
 from launchtool.simulation.run import fly
 from launchtool.simulation.targets import trajectory_residuals
@@ -120,6 +120,50 @@ def estimated_azimuth_deg(loaded: LoadedMission, orbit: Orbit, model: str) -> fl
                               math.sqrt(earth.mu_m3_s2 / radius), site_speed)
 
 
+AIM_ITERATIONS = 8  # secant steps of the azimuth's aim, at most (a flight each)
+AIM_TOLERANCE_DEG = 0.05  # the aim stops this close to the inclination
+
+
+def aimed(problem: Problem, info: ProblemInfo, bindings: list[VariableBinding],
+          inclination_deg: float, model: str) -> list[VariableBinding]:
+    """The bindings with the launch azimuth's start (and bounds, AZIMUTH_SPAN_DEG either
+    side) moved to where the start's own steering flies to ``inclination_deg``: secant steps
+    on the inclination flown. The spherical estimate misses by several degrees (the first
+    stage flies the air-relative velocity, the rotating air's), far enough for the NLP to
+    stall on a start that dives or runs dry."""
+    k = next(j for j, b in enumerate(bindings) if b.kind == "azimuth")
+    builder = CaseBuilder(problem, info, bindings)
+    x = np.array([b.initial for b in bindings])
+
+    def miss(azimuth: float) -> float:
+        x[k] = azimuth
+        flown = fly(builder.case(x), info, record=False, model=model)
+        return float(flown.insertion()["inclination_deg"]) - inclination_deg
+
+    a0, a1 = x[k], x[k] + 1.0
+    m0, m1 = miss(a0), miss(a1)
+    for _ in range(AIM_ITERATIONS):
+        if not (math.isfinite(m0) and math.isfinite(m1)) or m1 == m0:
+            break
+        if abs(m1) < AIM_TOLERANCE_DEG:
+            break
+        step = -m1 * (a1 - a0) / (m1 - m0)
+        a0, m0 = a1, m1
+        a1 = a1 + float(np.clip(step, -10.0, 10.0))  # a far step is a poor secant's
+        m1 = miss(a1)
+    best = a1 if math.isfinite(m1) and (not math.isfinite(m0) or abs(m1) <= abs(m0)) else a0
+    if not 0.0 < best < 180.0 or not (math.isfinite(m0) or math.isfinite(m1)):
+        return bindings
+    binding = bindings[k]
+    lower = max(binding.variable.lower, best - AZIMUTH_SPAN_DEG) \
+        if binding.variable.name != AZIMUTH_VARIABLE else best - AZIMUTH_SPAN_DEG
+    upper = min(binding.variable.upper, best + AZIMUTH_SPAN_DEG) \
+        if binding.variable.name != AZIMUTH_VARIABLE else best + AZIMUTH_SPAN_DEG
+    variable = binding.variable.model_copy(update={"lower": lower, "upper": upper})
+    return [*bindings[:k], replace(binding, variable=variable, initial=float(best)),
+            *bindings[k + 1:]]
+
+
 def solve_point(loaded: LoadedMission, model: str, orbit: Orbit, reserve_kg: float,
                 warm: PointSolution | None, azimuth_deg: float | None) -> PointSolution:
     """Maximise the payload to ``orbit`` with the margin held at ``reserve_kg``, from
@@ -147,6 +191,8 @@ def solve_point(loaded: LoadedMission, model: str, orbit: Orbit, reserve_kg: flo
                                                                      b.initial),
                                                      b.variable.lower, b.variable.upper)))
                     for b in bindings]
+    if orbit.held_inclination:
+        bindings = aimed(problem, info, bindings, orbit.inclination_deg, model)
     nlp = TrajectoryNLP(problem, info, bindings, reserve_kg=reserve_kg)
     result = optimize(nlp, settings)
     final = fly(CaseBuilder(problem, info, bindings).case(result.x), info, record=False,
