@@ -195,6 +195,12 @@ def solve_point(loaded: LoadedMission, model: str, orbit: Orbit, reserve_kg: flo
         bindings = aimed(problem, info, bindings, orbit.inclination_deg, model)
     nlp = TrajectoryNLP(problem, info, bindings, reserve_kg=reserve_kg)
     result = optimize(nlp, settings)
+    iterations = result.iterations
+    if not result.success and not result.interrupted and result.evaluation.status == "inserted":
+        # Stopped short of the KKT test on a flight (the iteration limit, a line search in
+        # noise): once more from there, the step counts frozen at that flight.
+        result = optimize(nlp.restarted(result.x), settings)
+        iterations += result.iterations
     final = fly(CaseBuilder(problem, info, bindings).case(result.x), info, record=False,
                 model=model)
     residuals = trajectory_residuals(final)
@@ -206,7 +212,7 @@ def solve_point(loaded: LoadedMission, model: str, orbit: Orbit, reserve_kg: flo
     return PointSolution(
         converged=converged, payload_kg=float(result.x[-1]),
         margin_kg=float(final.propellant_margin_kg), optimality=float(result.optimality),
-        active=list(result.active or []), iterations=result.iterations,
+        active=list(result.active or []), iterations=iterations,
         trajectories=result.trajectories, message=result.message, status=str(final.status),
         azimuth_deg=values.get(AZIMUTH, mission.launch_site.azimuth_deg),
         inclination_flown_deg=float(insertion["inclination_deg"]),
