@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -63,6 +64,10 @@ TARGETS = {
     "availability_12_months_20_winds_wall_s": "(--quick: 20 winds a month, not the target's "
                                               "200)",
     "availability_designs_per_s": "(no target: 2 workers; a design is ~60 trajectories)",
+    "performance_point_s": "(no target; issue 24: one point, 185 km, from the mission's "
+                           "values, in this process)",
+    "performance_30_points_wall_s": "<= 300 (issue 24: 10 altitudes x 3 inclinations, "
+                                    "2 workers, the whole command)",
 }
 DASK_RUNS = 3  # alternating pool and Dask runs of 2000 samples: the median of each
 RSS_POLL_S = 0.1
@@ -296,6 +301,32 @@ def bench_availability(figures: dict[str, float], full: bool) -> None:
         figures["availability_designs_per_s"] = report["run"]["designs_per_s"]
 
 
+def bench_performance(figures: dict[str, float], full: bool) -> None:
+    """One point of `launchtool performance` (the payload at 185 km with a 2000 kg reserve,
+    the mission's launch azimuth, from the mission's values: the first point of a line), the
+    median of 3 in this process after a warm-up; the full run adds the whole command over 10
+    altitudes x 3 inclinations on 2 workers."""
+    from launchtool.performance.point import Orbit, solve_point
+    from launchtool.performance.sweep import load_performance_inputs
+
+    loaded = load_performance_inputs(HEAVY, 2000.0, None).loaded
+
+    def point() -> None:
+        solution = solve_point(loaded, "3dof", Orbit(185.0, math.nan), 2000.0, None, None)
+        assert solution.converged, solution.message
+
+    point()  # the compiled core loaded
+    figures["performance_point_s"] = median_time(point, 3)
+    if not full:
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        subprocess.run(cli("performance", str(HEAVY), "--altitude-km", "150:600:50",
+                           "--inclination-deg", "28.6,40,51.6", "--reserve-kg", "2000",
+                           "--workers", "2", "--out", tmp), check=True, capture_output=True)
+        figures["performance_30_points_wall_s"] = time.perf_counter() - start
+
+
 def bench_dispersions_dask(figures: dict[str, float], plan_dir: Path, full: bool) -> None:
     """The Dask path (`--scheduler`) on 2 local workers against the local pool's 2 workers
     on the same 2000 open-loop samples, counted from fan-out (the pool's processes start and
@@ -458,6 +489,8 @@ def main() -> None:
     parser.add_argument("--dispersions", action="store_true",
                         help="only the dispersion figures")
     parser.add_argument("--winds", action="store_true", help="only the wind-model figures")
+    parser.add_argument("--performance", action="store_true",
+                        help="only the performance figures (issue 24)")
     args = parser.parse_args()
     figures: dict[str, float] = {}
     steps = [] if args.dispersions else [bench_atmosphere, bench_trajectories, bench_batch,
@@ -467,12 +500,16 @@ def main() -> None:
         steps += [bench_first_run, bench_compare]
     if args.winds:
         steps = [bench_winds]
+    if args.performance:
+        steps = []
     for step in steps:
         step(figures)
-    if not args.winds:
+    if not args.winds and not args.dispersions:
+        bench_performance(figures, full=not args.quick)
+    if not args.winds and not args.performance:
         bench_dispersions(figures, full=not args.quick)
         bench_availability(figures, full=not args.quick)
-    if not args.dispersions and not args.winds:
+    if not args.dispersions and not args.winds and not args.performance:
         ratio = figures["trajectory_enhanced_ms"] / figures["trajectory_3dof_ms"]
         figures["enhanced_to_3dof_ratio"] = ratio
     for key, value in figures.items():
