@@ -27,7 +27,7 @@ from launchtool.optimize.variables import (
     payload_variable,
 )
 from launchtool.performance.grid import launch_azimuth_deg
-from launchtool.simulation.bindings import AZIMUTH, bind
+from launchtool.simulation.bindings import AZIMUTH, apply, bind
 from launchtool.simulation.problem import Problem, ProblemInfo, compile_mission
 from launchtool.simulation.results import Status
 from launchtool.simulation.run import fly
@@ -219,3 +219,18 @@ def solve_point(loaded: LoadedMission, model: str, orbit: Orbit, reserve_kg: flo
         altitude_flown_km=float(insertion["altitude_m"]) / 1e3,
         max_dynamic_pressure_Pa=float(final.placards.max_dynamic_pressure_Pa),
         max_q_alpha_Pa_rad=float(final.placards.max_q_alpha_Pa_rad), values=values)
+
+
+def margin_flown_in(loaded: LoadedMission, model: str, orbit: Orbit,
+                    solution: PointSolution) -> float:
+    """The propellant margin a point's solution (its steering, launch azimuth and payload)
+    keeps when flown in ``model`` (NaN unless it inserts): the plain 3DOF's optimum flown
+    in the enhanced 3DOF keeps less than the reserve by the paper's margin component."""
+    mission = point_mission(loaded.mission, orbit, solution.azimuth_deg)
+    problem, info = compile_mission(replace(loaded, mission=mission), model)
+    paths = [path for path in solution.values if path != AZIMUTH]
+    source = str(loaded.mission_path)
+    bindings = [bind(mission, problem, info, path, source, path) for path in paths]
+    flown = fly(apply(problem, info, bindings, np.array([solution.values[p] for p in paths])),
+                info, record=False, model=model)
+    return float(flown.propellant_margin_kg) if flown.status == Status.INSERTED else math.nan

@@ -174,7 +174,7 @@ def report_markdown(document: dict[str, Any]) -> str:
     header = ["inclination", "altitude km", "payload kg", "converged", "optimality",
               "iterations", "azimuth deg", "active placards"]
     if enhanced:
-        header[3:3] = ["plain 3DOF kg", "overstated kg"]
+        header[3:3] = ["plain 3DOF kg", "overstated kg", "margin component kg"]
     rows = []
     for p in document["points"]:
         placards = [a for a in p["active_constraints"] if a.startswith("max_")
@@ -185,7 +185,8 @@ def report_markdown(document: dict[str, Any]) -> str:
                fmt(p["first_order_optimality"], 2), str(p["iterations"]),
                fmt(p["launch_azimuth_deg"], 3), ", ".join(placards) or "-"]
         if enhanced:
-            row[3:3] = [fmt(p["plain_payload_kg"], 1), fmt(p["overstated_payload_kg"], 1)]
+            row[3:3] = [fmt(p["plain_payload_kg"], 1), fmt(p["overstated_payload_kg"], 1),
+                        fmt(p["margin_component_kg"], 1)]
         rows.append(row)
     lines = [
         f"# Performance of `{document['mission']}` ({document['model']})", "",
@@ -198,7 +199,9 @@ def report_markdown(document: dict[str, Any]) -> str:
     if enhanced:
         lines += ["", "Overstated: the plain 3DOF's payload less the enhanced 3DOF's at the "
                   "same orbit, each optimised in its own model (the paper's margin component "
-                  "expressed as payload)."]
+                  "expressed as payload). Margin component: the reserve less the margin the "
+                  "plain 3DOF's optimum (its steering and payload) keeps when flown in the "
+                  "enhanced 3DOF, as `compare` measures it (no re-optimisation)."]
     lines += ["", "Files: `performance.csv`, `performance.h5` (`/points`, `/payload_kg`), "
               "`payload.png`, `report.json`."]
     return "\n".join(lines) + "\n"

@@ -48,6 +48,7 @@ from launchtool.performance.point import (
     PointSolution,
     check_sweepable,
     estimated_azimuth_deg,
+    margin_flown_in,
     solve_point,
 )
 from launchtool.simulation.problem import compile_mission
@@ -77,7 +78,8 @@ POINT_UNITS = {
     "wall_s": "s",
 }
 ENHANCED_UNITS = {"plain_converged": "1", "plain_payload_kg": "kg",
-                  "overstated_payload_kg": "kg"}
+                  "overstated_payload_kg": "kg", "plain_optimum_margin_in_model_kg": "kg",
+                  "margin_component_kg": "kg"}
 TEXT_COLUMNS = ("status", "active_constraints", "message")
 _INTEGER_COLUMNS = ("line", "converged", "iterations", "trajectories", "plain_converged")
 
@@ -217,6 +219,7 @@ class PerformanceFlyer:
         solved: dict[str, dict[int, PointSolution]] = {model: {} for model in self.models}
         seconds: dict[int, float] = {}
         warm_from: dict[int, float] = {}
+        plan_margin: dict[int, float] = {}  # the plain optimum flown in the enhanced 3DOF
         for position, neighbour in sweep_order(settings.altitudes_km, self.start_km):
             begin = time.perf_counter()
             for model in self.models:
@@ -229,9 +232,14 @@ class PerformanceFlyer:
                                            settings.altitudes_km[_warm_position(
                                                solved[model], position, neighbour)])
                 interruption.check()  # a signal stops between points (the line is dropped)
+            if len(self.models) > 1 and solved["3dof"][position].converged:
+                plan_margin[position] = margin_flown_in(self.loaded, settings.model,
+                                                        orbits[position],
+                                                        solved["3dof"][position])
             seconds[position] = time.perf_counter() - begin
         return point_table(indices, orbits, solved, self.models, seconds, warm_from,
-                           int(indices[0]) // len(settings.altitudes_km))
+                           int(indices[0]) // len(settings.altitudes_km), plan_margin,
+                           settings.reserve_kg)
 
 
 def _warm_position(solved: dict[int, PointSolution], position: int, neighbour: int | None
@@ -254,10 +262,11 @@ def _converged_neighbour(solved: dict[int, PointSolution], position: int,
 
 def point_table(indices: np.ndarray, orbits: list[Orbit],
                 solved: dict[str, dict[int, PointSolution]], models: tuple[str, ...],
-                seconds: dict[int, float], warm_from: dict[int, float], line: int
-                ) -> dict[str, np.ndarray]:
+                seconds: dict[int, float], warm_from: dict[int, float], line: int,
+                plan_margin: dict[int, float], reserve_kg: float) -> dict[str, np.ndarray]:
     """A line's rows: the main model's solution of each point and, with the enhanced model,
-    the plain 3DOF's payload beside it."""
+    the plain 3DOF's payload beside it, and the margin its optimum keeps flown in the
+    enhanced 3DOF (the reserve less it: the paper's margin component)."""
     main = solved[models[0]]
     rows = []
     for position, orbit in enumerate(orbits):
@@ -282,6 +291,9 @@ def point_table(indices: np.ndarray, orbits: list[Orbit],
             row["plain_payload_kg"] = plain.payload_kg if plain.converged else math.nan
             row["overstated_payload_kg"] = (plain.payload_kg - s.payload_kg
                                             if plain.converged and s.converged else math.nan)
+            margin = plan_margin.get(position, math.nan)
+            row["plain_optimum_margin_in_model_kg"] = margin
+            row["margin_component_kg"] = reserve_kg - margin
         rows.append(row)
     table: dict[str, np.ndarray] = {"index": indices}
     for name in rows[0]:
