@@ -201,7 +201,7 @@ def report_markdown(document: dict[str, Any]) -> str:
                   "same orbit, each optimised in its own model (the paper's margin component "
                   "expressed as payload). Margin component: the reserve less the margin the "
                   "plain 3DOF's optimum (its steering and payload) keeps when flown in the "
-                  "enhanced 3DOF, as `compare` measures it (no re-optimisation)."]
+                  "enhanced 3DOF unchanged (`compare` re-optimises the upper stage there)."]
     lines += ["", "Files: `performance.csv`, `performance.h5` (`/points`, `/payload_kg`), "
               "`payload.png`, `report.json`."]
     return "\n".join(lines) + "\n"
