@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
+from launchtool.outputs.reports import fmt
 from tests.conftest import MISSIONS, run_cli, run_cli_in_process
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
@@ -100,7 +101,7 @@ def test_the_table_in_every_form_and_the_manifest(sweep: Path) -> None:
         assert list(h5["altitude_km"][()]) == [185.0, 300.0, 450.0]
         assert h5["points/payload_kg"].attrs["units"] == "kg"
     markdown = (sweep / "report.md").read_text()
-    assert f"{payloads[0]:.1f}" in markdown
+    assert f"| 185 | {fmt(payloads[0], 1)} | yes |" in markdown
     manifest = json.loads((sweep / "manifest.json").read_text())
     assert manifest["complete"] and manifest["command"] == "performance"
     assert set(manifest["files"]) == {"report.json", "report.md", "performance.csv",
