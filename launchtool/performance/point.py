@@ -20,6 +20,7 @@ from launchtool.config.mission import Mission, OptimizationVariable
 from launchtool.errors import InputError
 from launchtool.optimize.driver import optimize
 from launchtool.optimize.nlp import TrajectoryNLP, reserve_residual
+from launchtool.optimize.upper_stage import first_open_phase, upper_stage_nlp
 from launchtool.optimize.variables import (
     CaseBuilder,
     VariableBinding,
@@ -223,14 +224,32 @@ def solve_point(loaded: LoadedMission, model: str, orbit: Orbit, reserve_kg: flo
 
 def margin_flown_in(loaded: LoadedMission, model: str, orbit: Orbit,
                     solution: PointSolution) -> float:
-    """The propellant margin a point's solution (its steering, launch azimuth and payload)
-    keeps when flown in ``model`` (NaN unless it inserts): the plain 3DOF's optimum flown
-    in the enhanced 3DOF keeps less than the reserve by the paper's margin component."""
+    """The propellant margin a point's plain-3DOF solution (its steering, launch azimuth and
+    payload) keeps when its first stage is flown in ``model`` and its upper stage is
+    re-optimised from there, as `compare` does (NaN unless that converges): the reserve
+    less it is the paper's margin component. Flown unchanged, the plain optimum's upper
+    stage does not reach the orbit behind the pitch loop's lofted first stage."""
     mission = point_mission(loaded.mission, orbit, solution.azimuth_deg)
-    problem, info = compile_mission(replace(loaded, mission=mission), model)
+    point = replace(loaded, mission=mission)
     paths = [path for path in solution.values if path != AZIMUTH]
+    values = np.array([solution.values[p] for p in paths])
     source = str(loaded.mission_path)
-    bindings = [bind(mission, problem, info, path, source, path) for path in paths]
-    flown = fly(apply(problem, info, bindings, np.array([solution.values[p] for p in paths])),
-                info, record=False, model=model)
-    return float(flown.propellant_margin_kg) if flown.status == Status.INSERTED else math.nan
+
+    def flown_plan(name: str) -> tuple[Problem, ProblemInfo]:
+        problem, info = compile_mission(point, name)
+        bindings = [bind(mission, problem, info, path, source, path) for path in paths]
+        return apply(problem, info, bindings, values), info
+
+    problem, info = flown_plan(model)
+    first_stage = fly(problem, info, model=model)
+    plain, plain_info = flown_plan("3dof")
+    nlp, upper = upper_stage_nlp(plain, plain_info, first_stage, first_open_phase(mission),
+                                 solution.values)
+    assert mission.optimization is not None
+    result = optimize(nlp, mission.optimization.optimizer.model_copy(update={"starts": 1}))
+    flown = fly(CaseBuilder(problem, info, upper).case(result.x), info, record=False,
+                model=model)
+    if not (result.success and flown.status == Status.INSERTED
+            and all(r.satisfied for r in trajectory_residuals(flown))):
+        return math.nan
+    return float(flown.propellant_margin_kg)

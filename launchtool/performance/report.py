@@ -200,8 +200,9 @@ def report_markdown(document: dict[str, Any]) -> str:
         lines += ["", "Overstated: the plain 3DOF's payload less the enhanced 3DOF's at the "
                   "same orbit, each optimised in its own model (the paper's margin component "
                   "expressed as payload). Margin component: the reserve less the margin the "
-                  "plain 3DOF's optimum (its steering and payload) keeps when flown in the "
-                  "enhanced 3DOF unchanged (`compare` re-optimises the upper stage there)."]
+                  "plain 3DOF's optimum (its steering and payload) keeps when its first stage "
+                  "is flown in the enhanced 3DOF and its upper stage re-optimised from there, "
+                  "as `compare` measures it."]
     lines += ["", "Files: `performance.csv`, `performance.h5` (`/points`, `/payload_kg`), "
               "`payload.png`, `report.json`."]
     return "\n".join(lines) + "\n"

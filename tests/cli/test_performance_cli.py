@@ -222,3 +222,20 @@ def test_a_bad_objective_is_refused(change: dict, message: str, mission_copy: Pa
     assert result.returncode == 2
     (line,) = result.stderr.strip().splitlines()
     assert line.startswith("error: ") and message in line, line
+
+
+@pytest.mark.slow
+def test_enhanced_states_what_the_plain_3dof_overstates(tmp_path: Path) -> None:
+    """--model enhanced at 185 km: the plain 3DOF's payload exceeds the enhanced 3DOF's (each
+    optimised in its own model), and its optimum, flown with the pitch loop and its upper
+    stage re-optimised, keeps less than the reserve by the paper's margin component (728.5
+    kg at the mission's 17.7 t in `compare`)."""
+    result = run_cli("performance", str(HEAVY), "--altitude-km", "185", "--reserve-kg",
+                     str(RESERVE_KG), "--model", "enhanced", "--out", str(tmp_path / "p"))
+    assert result.returncode == 0, result.stderr
+    (point,) = _report(tmp_path / "p")["points"]
+    assert point["converged"] and point["plain_converged"]
+    assert point["overstated_payload_kg"] == pytest.approx(
+        point["plain_payload_kg"] - point["payload_kg"])
+    assert 0.0 < point["overstated_payload_kg"] < point["margin_component_kg"]
+    assert 650.0 < point["margin_component_kg"] < 850.0
