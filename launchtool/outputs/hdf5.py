@@ -79,8 +79,11 @@ def _name_dimensions(group: h5py.Group, element_names: list[str]) -> None:
             attach_dimensions(dataset, "time")
 
 
-def write_trajectories(path: Path, groups: dict[str, Trajectory]) -> None:
-    """Write one file with a group per trajectory, atomically."""
+def write_trajectories(path: Path, groups: dict[str, Trajectory],
+                       attributes: dict[str, object] | None = None) -> None:
+    """Write one file with a group per trajectory, atomically; ``attributes`` go on the
+    root (what the run solved, say)."""
     with atomic_h5(path) as h5:
+        h5.attrs.update(attributes or {})
         for name, trajectory in groups.items():
             write_group(h5.create_group(name), trajectory)
