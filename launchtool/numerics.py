@@ -32,6 +32,35 @@ def bracket(x: float, table: np.ndarray, start: int, count: int):
 
 
 @njit(cache=True, inline="always")
+def bracket_near(x: float, table: np.ndarray, start: int, count: int, memory: np.ndarray,
+                 slot: int):
+    """:func:`bracket`, found by walking from the bracket ``memory[slot]`` kept from the
+    last lookup (and kept there for the next): a trajectory's consecutive lookups fall in
+    the same interval or the next, so a long table costs a step or two, not a bisection.
+
+    The interval found is the one bisection finds (the only ``lo`` with
+    ``table[0, lo] <= x < table[0, lo + 1]``), so the result is the same to the bit.
+    """
+    if count == 1 or x <= table[0, start]:
+        return start, start, 0.0
+    last = start + count - 1
+    if x >= table[0, last]:
+        return last, last, 0.0
+    if np.isnan(x):
+        return bracket(x, table, start, count)
+    lo = min(max(int(memory[slot]), start), last - 1)
+    if table[0, lo] <= x:
+        while table[0, lo + 1] <= x:  # ends before ``last``: x < table[0, last]
+            lo += 1
+    else:
+        while table[0, lo] > x:  # ends after ``start``: x > table[0, start]
+            lo -= 1
+    memory[slot] = lo
+    hi = lo + 1
+    return lo, hi, (x - table[0, lo]) / (table[0, hi] - table[0, lo])
+
+
+@njit(cache=True, inline="always")
 def value_at(table: np.ndarray, row: int, lo: int, hi: int, w: float) -> float:
     """Linear interpolation of row ``row`` at a :func:`bracket`."""
     return table[row, lo] + w * (table[row, hi] - table[row, lo])

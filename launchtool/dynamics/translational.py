@@ -73,7 +73,7 @@ from launchtool.environment.earth import (
     gravity_of,
     ned_basis_from_trig,
 )
-from launchtool.environment.wind import Wind, wind_north_east
+from launchtool.environment.wind import Wind, wind_north_east_near
 from launchtool.guidance.enhanced import (
     MIN_LOOP_DENOMINATOR,
     PitchLoop,
@@ -144,8 +144,23 @@ W_SPARE = 11  # the 6DOF's two 3x3 frames (body, command) take rows 11-16
 W_HELD = 17  # the 6DOF's gimbal commands held by the zero-order hold (pitch, yaw)
 W_BODY_AIR = 18  # the 6DOF: air-relative direction in body axes
 W_RELATIVE = 19  # the 6DOF: command frame seen from the body (rows 19-21)
-W_COUNT = 22  # [0]: derivative evaluations so far (the propagator's cost counter)
-WORK_ROWS = 23
+W_COUNT = 22  # flight-wide slots, WC_* below
+W_EARTH = 23  # the Earth angle's cosine and sine at the time last evaluated (WE_* below)
+WORK_ROWS = 24
+# Slots of row W_COUNT
+WC_EVALUATIONS = 0  # derivative evaluations so far (the propagator's cost counter)
+WC_ALL_CHANNELS = 1  # 1.0: a full evaluation derives every recorded channel (a recording
+#                      flight, a phase hand-over); 0.0: only FLIGHT_CHANNELS
+WC_WIND_BRACKET = 2  # the wind profile's bracket last looked up (its lower level)
+# Slots of row W_EARTH (the RK4 stages of a step evaluate twice at its middle and once at
+# its end, which the next step starts from: the Earth angle's sine and cosine are kept)
+WE_TIME = 0
+WE_COS = 1
+WE_SIN = 2
+# What a full evaluation derives when nothing records: what the flight itself reads (the
+# placards, the impact check, the event functions, the guided phases' ambient pressure).
+FLIGHT_CHANNELS = (AX_ALTITUDE, AX_DYNAMIC_PRESSURE, AX_Q_ALPHA, AX_HEATING,
+                   AX_INERTIAL_SPEED, AX_PRESSURE)
 
 
 @njit(cache=True, inline="always")
@@ -166,9 +181,15 @@ def air_data(earth: Earth, atmosphere: Atmosphere, wind: Wind, frame: np.ndarray
     pressure, density, mach, dynamic_pressure)``.
     """
     omega = earth.rotation_rate_rad_s
-    angle = omega * t
-    c = np.cos(angle)
-    s = np.sin(angle)
+    cached = work[W_EARTH]
+    if t == cached[WE_TIME] and t != 0.0:
+        c = cached[WE_COS]
+        s = cached[WE_SIN]
+    else:
+        angle = omega * t
+        c = np.cos(angle)
+        s = np.sin(angle)
+        cached[WE_TIME], cached[WE_COS], cached[WE_SIN] = t, c, s
     # Position in ECEF and geodetic coordinates.
     ecef = work[W_ECEF]
     ecef[0] = c * y[0] + s * y[1]
@@ -193,7 +214,7 @@ def air_data(earth: Earth, atmosphere: Atmosphere, wind: Wind, frame: np.ndarray
     v_rel[0] = y[3] + omega * y[1]
     v_rel[1] = y[4] - omega * y[0]
     v_rel[2] = y[5]
-    wind_n, wind_e = wind_north_east(wind, h)
+    wind_n, wind_e = wind_north_east_near(wind, h, work[W_COUNT], WC_WIND_BRACKET)
     v_air = work[W_VAIR]
     for i in range(3):
         v_air[i] = v_rel[i] - wind_n * north[i] - wind_e * east[i]
@@ -211,19 +232,36 @@ def air_data(earth: Earth, atmosphere: Atmosphere, wind: Wind, frame: np.ndarray
     return sl, cl, so, co, h, airspeed, has_air, pressure, density, mach, qbar
 
 
+@njit(cache=True, inline="always")
+def flight_aux(y: np.ndarray, work: np.ndarray, axis: np.ndarray, has_air: bool, h: float,
+               airspeed: float, density: float, pressure: float, qbar: float,
+               aux: np.ndarray):
+    """The derived quantities the flight itself reads (:data:`FLIGHT_CHANNELS`, and the
+    total angle of attack), for a body axis ``axis``."""
+    tmp = work[W_TMP]
+    cos_alpha = min(1.0, max(-1.0, axis[0] * tmp[0] + axis[1] * tmp[1] + axis[2] * tmp[2]))
+    alpha_total = np.arccos(cos_alpha) if has_air else 0.0
+    aux[AX_ALTITUDE] = h
+    aux[AX_DYNAMIC_PRESSURE] = qbar
+    aux[AX_ALPHA_TOTAL] = alpha_total
+    aux[AX_Q_ALPHA] = qbar * alpha_total
+    aux[AX_HEATING] = 0.5 * density * airspeed * airspeed * airspeed
+    aux[AX_INERTIAL_SPEED] = np.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2)
+    aux[AX_PRESSURE] = pressure
+
+
 @hot
 def common_aux(y: np.ndarray, work: np.ndarray, axis: np.ndarray, frame: np.ndarray,
                psi_hint: float, has_air: bool, sl: float, cl: float, so: float, co: float,
                h: float, airspeed: float, density: float, pressure: float, mach: float,
                qbar: float, thrust: float, mass: float, theta_cmd: float, aux: np.ndarray):
     """Derived quantities every model records, for a body axis ``axis``."""
+    flight_aux(y, work, axis, has_air, h, airspeed, density, pressure, qbar, aux)
     tmp = work[W_TMP]
     v_rel = work[W_VREL]
     north = work[W_NORTH]
     east = work[W_EAST]
     down = work[W_DOWN]
-    cos_alpha = min(1.0, max(-1.0, axis[0] * tmp[0] + axis[1] * tmp[1] + axis[2] * tmp[2]))
-    alpha_total = np.arccos(cos_alpha) if has_air else 0.0
     # Pitch and the pitch-plane angle of attack signed through the vertical (a backward
     # tilt is a pitch above 90 deg, not a yaw flipped by 180 deg).
     theta_body, psi_body = plane_angles(axis, frame, psi_hint)
@@ -234,32 +272,25 @@ def common_aux(y: np.ndarray, work: np.ndarray, axis: np.ndarray, frame: np.ndar
         alpha_pitch = theta_body - pitch_in_plane(tmp, frame, psi_body)
         beta = wrap_pi(psi_body - psi_air) if abs(gamma_air) < 0.5 * np.pi else 0.0
     r_norm = np.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2)
-    v_norm = np.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2)
+    v_norm = aux[AX_INERTIAL_SPEED]
     radial_speed = (y[0] * y[3] + y[1] * y[4] + y[2] * y[5]) / r_norm
-    aux[AX_ALTITUDE] = h
     aux[AX_LATITUDE] = np.arctan2(sl, cl)
     aux[AX_LONGITUDE] = np.arctan2(so, co)
     aux[AX_MACH] = mach
-    aux[AX_DYNAMIC_PRESSURE] = qbar
     aux[AX_ALPHA] = alpha_pitch
-    aux[AX_ALPHA_TOTAL] = alpha_total
-    aux[AX_Q_ALPHA] = qbar * alpha_total
     aux[AX_THRUST] = thrust
     aux[AX_PITCH] = theta_body
     aux[AX_YAW] = psi_body
     aux[AX_PITCH_COMMAND] = theta_cmd
-    aux[AX_HEATING] = 0.5 * density * airspeed * airspeed * airspeed
     aux[AX_MASS] = mass
     aux[AX_SPEED_RELATIVE] = np.sqrt(v_rel[0] ** 2 + v_rel[1] ** 2 + v_rel[2] ** 2)
     aux[AX_VEL_NORTH] = v_rel[0] * north[0] + v_rel[1] * north[1] + v_rel[2] * north[2]
     aux[AX_VEL_EAST] = v_rel[0] * east[0] + v_rel[1] * east[1] + v_rel[2] * east[2]
     aux[AX_VEL_DOWN] = v_rel[0] * down[0] + v_rel[1] * down[1] + v_rel[2] * down[2]
-    aux[AX_INERTIAL_SPEED] = v_norm
     aux[AX_FLIGHT_PATH_ANGLE] = np.arcsin(min(1.0, max(-1.0, radial_speed / v_norm))) if (
         v_norm > 0.0) else 0.0
     aux[AX_AIRSPEED] = airspeed
     aux[AX_DENSITY] = density
-    aux[AX_PRESSURE] = pressure
     aux[AX_BETA] = beta
 
 
@@ -292,7 +323,9 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
     """State derivative ``dy`` and derived quantities ``aux`` at time ``t`` (plain and
     enhanced 3DOF; ``enhanced`` flies the phase's closed loop when it has one).
 
-    With ``full`` false only ``dy`` is computed (the inner RK4 stages need no more).
+    With ``full`` false only ``dy`` is computed (the inner RK4 stages need no more); with
+    it, every recorded channel, or when ``work[W_COUNT, WC_ALL_CHANNELS]`` is 0 (nothing
+    records) only :data:`FLIGHT_CHANNELS`.
     """
     tmp = work[W_TMP]
     sl, cl, so, co, h, airspeed, has_air, pressure, density, mach, qbar = air_data(
@@ -396,6 +429,10 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
             dy[3 + i] += side_acc * normal_up[i]
 
     if not full:
+        return
+    if work[W_COUNT, WC_ALL_CHANNELS] == 0.0:
+        # Nothing records: only what the flight reads (placards, impact, events).
+        flight_aux(y, work, axis, has_air, h, airspeed, density, pressure, qbar, aux)
         return
     # Derived quantities for recording, events and placards.
     common_aux(y, work, axis, frame, ps[PS_PSI], has_air, sl, cl, so, co, h, airspeed, density,

@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import bracket, value_at
+from launchtool.numerics import bracket, bracket_near, value_at
 
 # Rows of Wind.table
 WIND_ALTITUDE = 0
@@ -38,4 +38,13 @@ def wind_north_east(wind: Wind, altitude_m: float):
     table = wind.table
     n = table.shape[1]
     lo, hi, w = bracket(altitude_m, table, 0, n)
+    return value_at(table, WIND_NORTH, lo, hi, w), value_at(table, WIND_EAST, lo, hi, w)
+
+
+@njit(cache=True, inline="always")
+def wind_north_east_near(wind: Wind, altitude_m: float, memory: np.ndarray, slot: int):
+    """:func:`wind_north_east`, the level found from the one ``memory[slot]`` keeps
+    (:func:`launchtool.numerics.bracket_near`: the same values, found in a step or two)."""
+    table = wind.table
+    lo, hi, w = bracket_near(altitude_m, table, 0, table.shape[1], memory, slot)
     return value_at(table, WIND_NORTH, lo, hi, w), value_at(table, WIND_EAST, lo, hi, w)

@@ -65,7 +65,15 @@ from launchtool.dynamics.rigid_body import (
     evaluate_6dof,
 )
 from launchtool.dynamics.state import MODEL_6DOF, MODEL_ENHANCED, StateLayout
-from launchtool.dynamics.translational import W_COUNT, W_HELD, WORK_ROWS, PhaseModel, evaluate
+from launchtool.dynamics.translational import (
+    W_COUNT,
+    W_HELD,
+    WC_ALL_CHANNELS,
+    WC_EVALUATIONS,
+    WORK_ROWS,
+    PhaseModel,
+    evaluate,
+)
 from launchtool.environment.atmosphere import Atmosphere
 from launchtool.environment.earth import Earth
 from launchtool.environment.wind import Wind
@@ -310,7 +318,7 @@ def _rigid_body_derivative(dyn, phase, t, y, ps, dy, aux, work, full):
 def derivative(dyn: Dynamics, phase: PhaseModel, t: float, y: np.ndarray, ps: np.ndarray,
                dy: np.ndarray, aux: np.ndarray, work: np.ndarray, full: bool):
     """State derivative of the model that flies the phase (counted in ``work[W_COUNT]``)."""
-    work[W_COUNT, 0] += 1.0
+    work[W_COUNT, WC_EVALUATIONS] += 1.0
     if is_rigid_body(dyn, phase):
         rigid_body_derivative(dyn, phase, t, y, ps, dy, aux, work, full)
     else:
@@ -1453,12 +1461,18 @@ def _hand_over(problem, dyn, previous, phase, first_phase, t, y, ign0, ps, fligh
     copy_into(prev_ps, ps)
     _ignition_times(problem, phase.index, first_phase, t, ign0, ps)
     ps[PS_T_START] = t
+    # The hand-over reads the attitude and the angles of attack: every channel, whether
+    # the flight records or not.
+    recording = work[W_COUNT, WC_ALL_CHANNELS]
+    work[W_COUNT, WC_ALL_CHANNELS] = 1.0
     if phase.index == first_phase:
         ps[PS_THETA] = problem.steering.theta0_rad
         ps[PS_PSI] = problem.steering.psi0_rad
         derivative(dyn, phase, t, y, ps, dy, aux, work, True)
     else:
         derivative(dyn, previous, t, y, prev_ps, dy, aux, work, True)
+    work[W_COUNT, WC_ALL_CHANNELS] = recording
+    if phase.index != first_phase:
         # A closed-loop phase continues the previous *command* (the attitude lags it);
         # an open-loop phase starts from the actual attitude (continuous hand-over).
         closed = dyn.model == MODEL_ENHANCED and phase.closed_loop
@@ -1798,9 +1812,12 @@ def propagate(problem, y0, t0, first_phase, ign0, events, steps_out, phase_times
                     new_guidance(problem.steering.guidance),  # engaged at the first guided
                     dstate, np.zeros(n_ps), np.empty(n_state), events,
                     np.zeros((events.shape[0], 2)), np.empty_like(events))
+    # A flight that records derives every channel at its step starts; one that does not,
+    # only those it reads itself.
+    flight.ws[2][W_COUNT, WC_ALL_CHANNELS] = 1.0 if rec_t.shape[0] > 0 else 0.0
     y = y0.copy()
     summary[:] = 0.0
     status, t, row = _fly_phases(problem, flight, first_phase, ign0, t0, y, np.zeros(n_ps),
                                  steps_out, phase_times, phase_ps, summary)
-    summary[SU_EVALUATIONS] = flight.ws[2][W_COUNT, 0]
+    summary[SU_EVALUATIONS] = flight.ws[2][W_COUNT, WC_EVALUATIONS]
     return status, t, y, min(row, rec_t.shape[0])
