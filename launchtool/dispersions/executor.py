@@ -13,11 +13,13 @@ describes.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import multiprocessing
 import os
 import shutil
+import tempfile
 import zipfile
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -32,6 +34,7 @@ from launchtool.dispersions.worker import (
     ChunkFlyer,
     fly_pool_chunk,
     payload_of,
+    pool_ready,
     start_pool_worker,
 )
 from launchtool.errors import InputError
@@ -59,40 +62,75 @@ class ProcessExecutor:
     """``workers`` spawned processes, each with a copy of the flyer and one numba thread
     (the processes are the parallelism). They share this machine's numba cache, which must
     be warm before: the caller flies one sample first, so no worker compiles (they only
-    read it: no compile races)."""
+    read it: no compile races).
 
-    def __init__(self, workers: int):
+    With ``warm_up`` (a flyer of the same compiled types as the job's, such as the planning
+    mission's) the processes start at once and warm it, while the caller makes the plan
+    and prepares the job; the job's flyer reaches them with their first chunk (a pickle
+    in a temporary file, read once per process). :meth:`close` ends a pool that never
+    ran."""
+
+    def __init__(self, workers: int, warm_up: ChunkFlyer | None = None):
         self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
+        if warm_up is not None:
+            self._pool = self._spawn(payload_of(warm_up))
+
+    def _spawn(self, warm_up: tuple[bytes, str] | None) -> ProcessPoolExecutor:
+        """The pool, its processes started (one no-op task each)."""
+        with _one_numba_thread():
+            pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context(
+                "spawn"), initializer=start_pool_worker, initargs=warm_up or (None, None))
+            for _ in range(self.workers):
+                pool.submit(pool_ready)
+        return pool
+
+    def close(self) -> None:
+        """End the pool's processes (a pool started ahead of a job that did not run)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
 
     def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
             ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
-        previous = os.environ.get("NUMBA_NUM_THREADS")
-        os.environ["NUMBA_NUM_THREADS"] = "1"  # read by the spawned interpreters
+        pool = self._pool or self._spawn(None)
+        self._pool = None
+        payload, digest = payload_of(flyer)
+        handle, payload_path = tempfile.mkstemp(prefix="launchtool-flyer-", suffix=".pickle")
         try:
-            context = multiprocessing.get_context("spawn")
-            pool = ProcessPoolExecutor(self.workers, mp_context=context,
-                                       initializer=start_pool_worker,
-                                       initargs=payload_of(flyer))
-            try:
-                pending = {pool.submit(fly_pool_chunk, indices): k
+            with os.fdopen(handle, "wb") as file:
+                file.write(payload)
+            with _one_numba_thread():  # a process the pool still starts reads it
+                pending = {pool.submit(fly_pool_chunk, payload_path, digest, indices): k
                            for k, indices in chunks.items()}
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        yield pending.pop(future), future.result()
-            finally:
-                # Interrupted or failed: drop the queued chunks instead of flying them all.
-                pool.shutdown(wait=True, cancel_futures=True)
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield pending.pop(future), future.result()
         finally:
-            if previous is None:
-                os.environ.pop("NUMBA_NUM_THREADS", None)
-            else:
-                os.environ["NUMBA_NUM_THREADS"] = previous
+            # Interrupted or failed: drop the queued chunks instead of flying them all.
+            pool.shutdown(wait=True, cancel_futures=True)
+            os.unlink(payload_path)
 
 
-def local_executor(workers: int) -> Executor:
-    """Serial for one worker, processes for more."""
-    return SerialExecutor() if workers <= 1 else ProcessExecutor(workers)
+@contextlib.contextmanager
+def _one_numba_thread() -> Iterator[None]:
+    """NUMBA_NUM_THREADS=1 for the processes spawned within (their interpreters read it)."""
+    previous = os.environ.get("NUMBA_NUM_THREADS")
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop("NUMBA_NUM_THREADS", None)
+        else:
+            os.environ["NUMBA_NUM_THREADS"] = previous
+
+
+def local_executor(workers: int, warm_up: ChunkFlyer | None = None) -> Executor:
+    """Serial for one worker, processes for more (started now, warming ``warm_up``, when
+    it is given)."""
+    return SerialExecutor() if workers <= 1 else ProcessExecutor(workers, warm_up)
 
 
 def check_executor(scheduler: str | None, workers: int | None) -> None:

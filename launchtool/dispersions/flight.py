@@ -24,7 +24,7 @@ from launchtool.dispersions.procedures import Procedure, SampleFlight
 from launchtool.dispersions.samples import SampleResult
 from launchtool.dispersions.sampling import SampleDraws
 from launchtool.dispersions.statistics import Table
-from launchtool.simulation.run import Trajectory, resample_history
+from launchtool.simulation.run import Trajectory, fly, resample_history
 
 ENVELOPE_STEP_S = 1.0
 
@@ -134,3 +134,24 @@ class SampleFlyer:
         if histories:
             table.update(history_columns(histories))
         return table
+
+
+class PlanningWarmUp:
+    """What the local pool's processes warm while the parent makes the plan and prepares
+    the job: the procedure prepared from the planning mission, whose undispersed case they
+    fly, recorded and not (the same compiled functions as the job's samples; the job's own
+    warm-up then only flies its undispersed sample once)."""
+
+    def __init__(self, procedure: Procedure) -> None:
+        self.procedure = procedure
+
+    def warm(self) -> Trajectory:
+        """Load every compiled function of the procedure's flights into this process."""
+        procedure = self.procedure
+        case = procedure.case(None)
+        fly(case, procedure.info, record=False, model=procedure.model)
+        return fly(case, procedure.info, record=True, model=procedure.model)
+
+    def fly_chunk(self, indices: np.ndarray) -> Table:
+        """Never called: a warm-up flies no chunk."""
+        raise NotImplementedError("the planning warm-up flies no chunk")

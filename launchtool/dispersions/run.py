@@ -31,11 +31,12 @@ from launchtool.dispersions.executor import (
     executor_for,
     fly_and_commit,
     input_hash,
+    local_executor,
     local_workers,
     open_store,
     split,
 )
-from launchtool.dispersions.flight import SampleFlyer
+from launchtool.dispersions.flight import PlanningWarmUp, SampleFlyer
 from launchtool.dispersions.histories import history_end_s
 from launchtool.dispersions.inputs import DispersionInputs, disperses_wind
 from launchtool.dispersions.procedures import PROCEDURES, Procedure
@@ -344,30 +345,52 @@ def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Pa
         raise InputError(None, "--only", f"sample {only} is not in 0..{settings.samples - 1}")
     if only is None:
         check_resources(settings, out_dir, inputs=inputs)
-    job = prepare_job(inputs, settings, out_dir, resume=resume or only is not None, log=log)
-    digest = run_hash(inputs, settings)
-    statistics = statistics_settings(inputs, job)
-    if only is not None:
-        table, flight = job.flyer.fly_one(only)
-        table = {name: column for name, column in table.items()
-                 if column.ndim == 1}  # its arrays are in the recorded flight
-        return DispersionRun(job, statistics, table, digest, time.perf_counter() - begin,
-                             0.0, 1, flight)
-    store = open_store(out_dir, digest, resume)
-    chunks = split(settings.samples, job.procedure.chunk_size)
-    done = store.done()  # once: a folder listing
-    todo = {k: v for k, v in chunks.items() if k not in done}
-    disk, _ = check_resources(settings, out_dir, job.flyer)
-    executor = executor_for(scheduler, workers, len(todo), log)
-    if log is not None and todo:
-        pool = 1 if scheduler is not None else local_workers(workers, len(todo))
-        _log_estimate(log, sum(len(v) for v in todo.values()), job, pool, disk,
-                      scheduler is not None)
-    start = time.perf_counter()  # fan-out: the workers' start (or set-up) is counted
-    flown = fly_and_commit(job.flyer, executor, store, chunks, todo, progress)
-    flown_s = time.perf_counter() - start
+    # The local pool starts now: its processes warm up while the plan is made.
+    executor = _early_pool(inputs, settings, workers) if (
+        only is None and scheduler is None) else None
+    try:
+        job = prepare_job(inputs, settings, out_dir, resume=resume or only is not None,
+                          log=log)
+        digest = run_hash(inputs, settings)
+        statistics = statistics_settings(inputs, job)
+        if only is not None:
+            table, flight = job.flyer.fly_one(only)
+            table = {name: column for name, column in table.items()
+                     if column.ndim == 1}  # its arrays are in the recorded flight
+            return DispersionRun(job, statistics, table, digest, time.perf_counter() - begin,
+                                 0.0, 1, flight)
+        store = open_store(out_dir, digest, resume)
+        chunks = split(settings.samples, job.procedure.chunk_size)
+        done = store.done()  # once: a folder listing
+        todo = {k: v for k, v in chunks.items() if k not in done}
+        disk, _ = check_resources(settings, out_dir, job.flyer)
+        executor = executor or executor_for(scheduler, workers, len(todo), log)
+        if log is not None and todo:
+            pool = 1 if scheduler is not None else local_workers(workers, len(todo))
+            _log_estimate(log, sum(len(v) for v in todo.values()), job, pool, disk,
+                          scheduler is not None)
+        start = time.perf_counter()  # fan-out: the workers' start (or set-up) is counted
+        flown = fly_and_commit(job.flyer, executor, store, chunks, todo, progress)
+        flown_s = time.perf_counter() - start
+    finally:
+        close = getattr(executor, "close", None)
+        if close is not None:  # a pool started ahead of a run that did not fly
+            close()
     return DispersionRun(job, statistics, store.scalars(), digest,
                          time.perf_counter() - begin, flown_s, flown, store=store)
+
+
+def _early_pool(inputs: DispersionInputs, settings: RunSettings, workers: int | None):
+    """The local pool of several processes, started now, each warming the procedure
+    prepared from the planning mission (the plan changes the steering's values, not the
+    compiled types) while this process makes the plan and prepares the job; None when
+    one process flies (this one)."""
+    procedure_class = PROCEDURES[settings.procedure]
+    pool = local_workers(workers, len(split(settings.samples, procedure_class.chunk_size)))
+    if pool <= 1:
+        return None
+    procedure = procedure_class(inputs.planning, settings.model, inputs, settings.seed)
+    return local_executor(pool, PlanningWarmUp(procedure))
 
 
 LONG_RUN_S = 60.0  # a run estimated longer than this says its estimate before it flies

@@ -88,17 +88,32 @@ def one_blas_thread() -> Iterator[None]:
 # Here, not beside the pool: a spawned process unpickles its initializer before it reads
 # the payload that follows it down the pipe, and the parent, its write blocked, spawns the
 # next worker only then; a module this light keeps the workers starting side by side.
-_POOL_FLYER: list[ChunkFlyer] = []
+_POOL_FLYER: dict[str, ChunkFlyer] = {}  # the job's flyer, once a chunk brought it
 
 
-def start_pool_worker(payload: bytes, digest: str) -> None:
-    """A pool process's initializer: its flyer, prepared."""
+def start_pool_worker(warm_up: bytes | None, digest: str | None) -> None:
+    """A pool process's initializer: the flyer it warms while the parent prepares the job
+    (the planning mission's, whose compiled functions are the job's), if any."""
     # Ctrl-C reaches the whole process group: the parent alone stops the run (between
     # chunks, keeping the committed ones), without a traceback from every worker.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _POOL_FLYER.append(prepared(payload, digest))
+    if warm_up is not None and digest is not None:
+        prepared(warm_up, digest)
 
 
-def fly_pool_chunk(indices: np.ndarray) -> dict[str, np.ndarray]:
-    """A pool process's task: one chunk."""
-    return _POOL_FLYER[0].fly_chunk(indices)
+def pool_ready() -> None:
+    """A pool process's first task when the pool starts ahead of its job: it only makes
+    the pool start its processes now (the initializer warms them)."""
+
+
+def fly_pool_chunk(payload_path: str, digest: str, indices: np.ndarray
+                   ) -> dict[str, np.ndarray]:
+    """A pool process's task: one chunk of the job whose pickled flyer is in
+    ``payload_path`` (read, unpickled and warmed by the process's first chunk only)."""
+    flyer = _POOL_FLYER.get(digest)
+    if flyer is None:
+        with open(payload_path, "rb") as handle:
+            flyer = prepared(handle.read(), digest)
+        _POOL_FLYER.clear()
+        _POOL_FLYER[digest] = flyer
+    return flyer.fly_chunk(indices)
