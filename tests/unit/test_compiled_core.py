@@ -154,3 +154,53 @@ def test_solid_load_binding_keeps_the_burn_exact() -> None:
     assert abs(left) < 1e-6 * load.current
     nominal = fly(problem, info).history
     assert nominal["time"][row] == pytest.approx(history["time"][row], abs=1e-9)
+
+
+def test_bracket_near_finds_the_bisection_interval() -> None:
+    """The wind lookup's walk from the last bracket finds bisection's interval and weight
+    to the bit, from any remembered bracket (stale, at either end, out of range), on the
+    sample mission's non-uniform 632-level profile, at its nodes, between them and beyond
+    its ends; and it remembers the interval it found."""
+    from launchtool.numerics import bracket, bracket_near
+
+    problem, _, _ = prepare(HEAVY)
+    table = problem.wind.table
+    n = table.shape[1]
+    rng = np.random.default_rng(7)
+    altitudes = np.concatenate([rng.uniform(-500.0, table[0, -1] + 500.0, 400),
+                                table[0, rng.integers(0, n, 100)], [table[0, 0], table[0, -1]]])
+    memory = np.zeros(3)
+    walked = 0
+    for x in altitudes:
+        for hint in (0, n - 1, int(rng.integers(0, n)), -5, n + 9):
+            memory[1] = hint
+            near = bracket_near(x, table, 0, n, memory, 1)
+            assert near == bracket(x, table, 0, n), (x, hint)
+            if near[0] != near[1]:  # inside the table: remembered
+                assert memory[1] == near[0]
+                walked += 1
+    assert walked > 1000
+    # A window of a longer table (a configuration among several back to back).
+    lo, hi, w = bracket_near(table[0, 20] + 1.0, table, 10, 30, memory, 1)
+    assert (lo, hi, w) == bracket(table[0, 20] + 1.0, table, 10, 30)
+
+
+def test_unrecorded_flights_fly_the_recorded_flights() -> None:
+    """A flight that records nothing derives only the channels it reads at its step starts;
+    it flies the recorded flight exactly: the same state, margin, placards, phase starts
+    and evaluations, in each point-mass model, with and without guidance."""
+    for mission, model in ((HEAVY, "3dof"), (HEAVY, "enhanced"),
+                           (MISSIONS / "heavy_185km_guided.yaml", "3dof")):
+        problem, info, _ = prepare(mission, model=model)
+        recorded = fly(problem, info, model=model)
+        bare = fly(problem, info, record=False, model=model)
+        assert bare.status == recorded.status
+        assert bare.evaluations == recorded.evaluations
+        np.testing.assert_array_equal(bare.state, recorded.state)
+        assert bare.placards == recorded.placards
+        assert bare.propellant_margin_kg == recorded.propellant_margin_kg
+        for a, b in zip(bare.phases, recorded.phases, strict=True):
+            assert (a.start_s, a.end_s, a.heating_at_start_W_m2, a.pitch_start_rad) == (
+                b.start_s, b.end_s, b.heating_at_start_W_m2, b.pitch_start_rad)
+        # The placards are the recorded history's maxima at the step starts.
+        assert recorded.placards.max_q_alpha_Pa_rad == np.max(recorded.history["q_alpha"])
