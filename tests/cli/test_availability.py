@@ -66,7 +66,9 @@ def _contents(folder: Path) -> tuple[dict[str, object], dict[str, object]]:
         def visit(name: str, item: object) -> None:
             if isinstance(item, h5py.Dataset):
                 found[name] = item[:]
-            found.update({f"{name}@{key}": value for key, value in item.attrs.items()})
+            # Dimension-scale bookkeeping holds object references, not figures.
+            found.update({f"{name}@{key}": value for key, value in item.attrs.items()
+                          if key not in ("DIMENSION_LIST", "REFERENCE_LIST")})
         h5.visititems(visit)
         found.update({f"@{key}": value for key, value in h5.attrs.items()})
     report = json.loads((folder / "report.json").read_text())

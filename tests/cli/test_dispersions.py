@@ -393,9 +393,9 @@ def test_readme_states_the_current_dispersion_figures(sample_run) -> None:
 
 
 @pytest.mark.slow
-def test_a_run_reads_each_input_file_once(sample_run, tmp_path: Path) -> None:
+def test_a_run_reads_each_input_file_once(tmp_path: Path) -> None:
     """Mission, vehicle, wind, dispersion file, every wind-set profile, plan wind and
-    steering are each opened once by a whole run (in this process, one worker): what was
+    change model are each opened once by a whole run (in this process, one worker): what was
     read travels as objects, and the input hash is taken over the same bytes."""
 
     from launchtool.config.files import load_mission
@@ -408,23 +408,24 @@ def test_a_run_reads_each_input_file_once(sample_run, tmp_path: Path) -> None:
     block["flight_day"] = {**block["flight_day"], "change_model": str(change), "month": 1}
     dispersions = tmp_path / "set.yaml"  # the mission's set, in a file of its own
     dispersions.write_text(yaml.safe_dump({"dispersions": block}), encoding="utf-8")
-    steering = _steering(sample_run)  # in its run folder: its bytes are checked there
+    # The run plans in the set's own plan wind (the sample run's plan, made in the model's
+    # January mean, cuts off short of orbit in this winter mean: a suborbital nominal).
     loaded = load_mission(HEAVY)
     assert loaded.wind_path is not None
-    inputs = {HEAVY, loaded.vehicle_path, loaded.wind_path, dispersions, steering,
+    inputs = {HEAVY, loaded.vehicle_path, loaded.wind_path, dispersions,
               WINDS / "cape_winter_mean.csv", *(WINDS / "cape_winter_set").glob("*.csv"),
               change}
     inputs = {os.path.realpath(path) for path in inputs}
-    assert len(inputs) == 23
+    assert len(inputs) == 22
     result, opened = files_opened(lambda: run_cli_in_process(
-        "dispersions", str(HEAVY), "--dispersions", str(dispersions), "--steering",
-        str(steering), "--samples", "20", "--mode", "open_loop", "--workers", "1", "--out",
+        "dispersions", str(HEAVY), "--dispersions", str(dispersions),
+        "--samples", "20", "--mode", "open_loop", "--workers", "1", "--out",
         str(tmp_path / "out")))
     assert result.returncode == 0, result.stderr
     assert {path: opened[path] for path in inputs} == dict.fromkeys(inputs, 1)
     others = [path for path in opened if path not in inputs and path.startswith(
-        (str(REPO / "missions"), str(REPO / "winds"), str(steering.parent)))]
-    assert others == []  # and no other file of the missions, the winds or the plan
+        (str(REPO / "missions"), str(REPO / "winds")))]
+    assert others == []  # and no other file of the missions or the winds
 
 
 @pytest.mark.slow
