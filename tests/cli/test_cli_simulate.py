@@ -124,15 +124,17 @@ def test_default_output_location(mission_copy: Path) -> None:
 
 def test_steering_file_overrides_mission(tmp_path: Path) -> None:
     """A steering file changes the flight: a weaker pitch-over lofts the small vehicle (it
-    then misses the 185 km target: exit 1, the file still written)."""
+    then misses the 185 km target, cut off climbing at 542 km into an orbit that comes back
+    below the surface: exit 1, the file still written)."""
     steering = tmp_path / "steering.yaml"
     steering.write_text("mission: small_185km\nphases:\n  pitch_over: {rate_deg_s: 0.6}\n")
     out = tmp_path / "s.h5"
     result = run_cli("simulate", str(MISSIONS / "small_185km.yaml"), "--steering",
                      str(steering), "--out", str(out))
     assert result.returncode == 1, result.stderr
-    assert "target was missed: altitude_m" in result.stderr
+    assert "short of orbit (suborbital), the target missed: altitude_m" in result.stderr
     with h5py.File(out) as h5:
+        assert h5["trajectory"].attrs["status"] == "suborbital"
         lofted = h5["trajectory"].attrs["insertion_altitude_m"]
     assert lofted > 300e3
 

@@ -55,7 +55,6 @@ def test_compare_writes_everything(compare_run) -> None:
     trajectory = {"time", "axis", "element", "event"}
     assert_reads_as_netcdf(out / "compare.h5", {"3dof": trajectory, "enhanced": trajectory,
                                                 "6dof": trajectory | {"quaternion_component"}})
-    assert_reads_as_netcdf(out / "plan_3dof" / "trajectory.h5", {"trajectory": trajectory})
     document = json.loads((out / "compare.json").read_text())
     assert set(document["altitude_reference"]) == {"altitude_m", "perigee_altitude_m",
                                                    "apogee_altitude_m"}

@@ -15,6 +15,7 @@ import pytest
 import yaml
 
 from tests.conftest import MISSIONS, REPO, run_cli
+from tests.netcdf_support import assert_reads_as_netcdf
 from tests.unit.test_optimize import make_nlp
 
 
@@ -54,6 +55,8 @@ def test_optimize_heavy_converges(heavy_optimize) -> None:
         assert h5["trajectory"].attrs["status"] == "inserted"
         assert h5["trajectory"].attrs["propellant_margin_kg"] == pytest.approx(
             report["propellant_margin_kg"], abs=1e-6)
+    assert_reads_as_netcdf(out / "trajectory.h5",
+                           {"trajectory": {"time", "axis", "element", "event"}})
 
 
 def test_verbose_optimize_lists_constraints_and_variables(heavy_optimize) -> None:

@@ -41,7 +41,7 @@ def ideal_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[float, float]:
         vehicle.write_text(yaml.safe_dump(vehicle_data, sort_keys=False))
         problem, info, _ = prepare(mission, model="6dof", command=command)
         six = fly(problem, info, model="6dof")
-        assert six.status == "inserted"
+        assert six.status.cut_off  # the enhanced flight it follows cuts off short of orbit
         h6, he = six.history, enhanced.history
         first = (h6["phase"] <= 6) & (h6["time"] > 10.0)
         keep = np.append(np.diff(he["time"]) > 0, True)
