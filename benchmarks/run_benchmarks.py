@@ -28,10 +28,10 @@ HEAVY = REPO / "missions" / "heavy_185km.yaml"
 GUIDED = REPO / "missions" / "heavy_185km_guided.yaml"
 TARGETS = {
     "atmosphere_upper_grid_build_ms": "<= 1000 (paid at import by every process)",
-    "trajectory_3dof_ms": "<= 1.5",
+    "trajectory_3dof_ms": "<= 0.6 (issue 22)",
     "trajectory_enhanced_ms": "<= 1.15 x 3dof",
     "trajectory_6dof_ms": "<= 60",
-    "batch_3dof_trajectories_per_s": ">= 1500",
+    "batch_3dof_trajectories_per_s": ">= 3000 (issue 22)",
     "evaluations_per_trajectory": "<= 2000",
     "optimize_wall_s": "<= 3",
     "optimize_wall_loaded_s": "<= 4",
@@ -40,8 +40,8 @@ TARGETS = {
                                    "under PYTHONDONTWRITEBYTECODE=1)",
     "first_run_compile_s": "<= 30 (issue 22)",
     "compare_wall_s": "(no target)",
-    "dispersions_open_loop_samples_per_s": ">= 300 (2 workers)",
-    "dispersions_retarget_samples_per_s": ">= 5 (2 workers)",
+    "dispersions_open_loop_samples_per_s": ">= 1200 (2 workers; issue 22)",
+    "dispersions_retarget_samples_per_s": ">= 80 (2 workers; issue 22)",
     "dispersions_retarget_2000_wall_s": "<= 420 (7 min)",
     "guided_to_open_loop_cost_ratio": "<= 1.5",
     "guided_margin_to_open_loop_optimum_kg": "within max(20 kg, 0.3 %)",

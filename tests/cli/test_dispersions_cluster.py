@@ -104,11 +104,11 @@ def test_dask_rows_are_the_serial_rows(plan, serial, tmp_path: Path) -> None:
     assert ": 2 workers; each gets the job's models" in result.stderr
     assert "Dask dashboard: http://" in result.stderr
     _assert_same_rows(serial, _rows(out / "dispersions.h5"))
+    held = serial["samples/replan_placards_held"]
+    # Rows worth comparing: since retarget's continuation every sample of this set converges,
+    # so the equality covers re-plans of both kinds, within the placards and beyond them.
+    assert len(held) == SAMPLES and 0 < np.sum(held == 0.0) < SAMPLES
     inserted = serial["samples/status"] == Status.INSERTED.code
-    # Rows worth comparing: the set holds both inserted samples (each with its own margin)
-    # and failed ones (the measured January winds fail about 45 % of retarget samples,
-    # docs/dispersions.md), so the equality covers both kinds of row.
-    assert len(inserted) == SAMPLES and 0 < np.sum(inserted) < SAMPLES
     assert np.unique(serial["samples/propellant_margin_kg"][inserted]).size == np.sum(inserted)
 
 
