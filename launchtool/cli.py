@@ -414,6 +414,33 @@ def compare(
         raise typer.Exit(ExitStatus.NO_RESULT)
 
 
+def _resumable_folder_run(out_dir: Path, command: str, roles, input_hash: str,
+                          run: Callable[[Callable], Any], write: Callable[[Any, Path], dict],
+                          kept: str, chunks: str) -> dict:
+    """A resumable folder command's run and writes inside its FolderRun (manifest, lock),
+    with a progress bar: the document written. A failed write says what is ``kept``; a
+    signal stops the run with the finished ``chunks`` kept for --resume (exit 130)."""
+    from launchtool.outputs.manifest import FolderRun
+
+    bar = _SampleProgress()
+    try:
+        with FolderRun(out_dir, command, roles, input_hash=input_hash):
+            result = run(bar.update)
+            bar.stop()
+            try:
+                return write(result, out_dir)
+            except OutputError as error:
+                error.problem += f"; {kept}"
+                raise
+    except interruption.SignalStopError as stop:
+        bar.stop()
+        terminal.error(f"interrupted ({stop}); the finished {chunks} are kept in "
+                       f"{out_dir / '.chunks'}: run the same command with --resume to finish")
+        raise typer.Exit(ExitStatus.INTERRUPTED) from None
+    finally:
+        bar.stop()
+
+
 def _hold(folder: Path, command: str) -> None:
     """Take the lock of the command's output folder until the command ends (``command``
     releases it), before the folder's previous state is read: one writer per folder
@@ -567,7 +594,7 @@ def availability(
     )
     from launchtool.dispersions.availability_report import terminal_summary, write_availability
     from launchtool.dispersions.executor import check_executor
-    from launchtool.outputs.manifest import FolderRun, check_steering_source
+    from launchtool.outputs.manifest import check_steering_source
     from launchtool.outputs.safety import SCRATCH_FOLDERS, check_output_folder, run_files
 
     chosen = parse_months(months)
@@ -582,26 +609,13 @@ def availability(
                         roles, force, SCRATCH_FOLDERS["availability"])
     if steering is not None:
         check_steering_source(steering, inputs.dispersion.files.data(steering))
-    bar = _SampleProgress()
-    try:
-        with FolderRun(out_dir, "availability", roles,
-                       input_hash=availability_hash(inputs, settings)):
-            run = run_availability(inputs, settings, out_dir, workers=workers, resume=resume,
-                                   scheduler=scheduler, progress=bar.update,
-                                   log=terminal.progress)
-            bar.stop()
-            try:
-                document = write_availability(run, out_dir)
-            except OutputError as error:
-                error.problem += "; the draws are kept: --resume writes the report"
-                raise
-    except interruption.SignalStopError as stop:
-        bar.stop()
-        terminal.error(f"interrupted ({stop}); the finished chunks are kept in "
-                       f"{out_dir / '.chunks'}: run the same command with --resume to finish")
-        raise typer.Exit(ExitStatus.INTERRUPTED) from None
-    finally:
-        bar.stop()
+    document = _resumable_folder_run(
+        out_dir, "availability", roles, availability_hash(inputs, settings),
+        lambda progress: run_availability(inputs, settings, out_dir, workers=workers,
+                                          resume=resume, scheduler=scheduler,
+                                          progress=progress, log=terminal.progress),
+        write_availability, kept="the draws are kept: --resume writes the report",
+        chunks="chunks")
     summary = terminal_summary(document, out_dir)
     terminal.result(summary.headline, "\n".join(summary.lines))
 
@@ -636,7 +650,7 @@ def performance(
 ) -> None:
     """Payload against orbit altitude and inclination, the reserve held at insertion."""
     from launchtool.dispersions.executor import check_executor
-    from launchtool.outputs.manifest import FolderRun, check_steering_source
+    from launchtool.outputs.manifest import check_steering_source
     from launchtool.outputs.safety import SCRATCH_FOLDERS, check_output_folder, run_files
     from launchtool.performance.report import terminal_summary, write_performance
     from launchtool.performance.sweep import (
@@ -658,26 +672,13 @@ def performance(
                         SCRATCH_FOLDERS["performance"])
     if reserve_from is not None:  # a report its run folder does not vouch for is refused
         check_steering_source(reserve_from, inputs.files.data(reserve_from))
-    bar = _SampleProgress()
-    try:
-        with FolderRun(out_dir, "performance", roles,
-                       input_hash=performance_hash(inputs, settings)):
-            run = run_performance(inputs, settings, out_dir, workers=workers, resume=resume,
-                                  scheduler=scheduler, progress=bar.update,
-                                  log=terminal.progress)
-            bar.stop()
-            try:
-                document = write_performance(run, out_dir)
-            except OutputError as error:
-                error.problem += "; the points are kept: --resume writes the files"
-                raise
-    except interruption.SignalStopError as stop:
-        bar.stop()
-        terminal.error(f"interrupted ({stop}); the finished lines are kept in "
-                       f"{out_dir / '.chunks'}: run the same command with --resume to finish")
-        raise typer.Exit(ExitStatus.INTERRUPTED) from None
-    finally:
-        bar.stop()
+    document = _resumable_folder_run(
+        out_dir, "performance", roles, performance_hash(inputs, settings),
+        lambda progress: run_performance(inputs, settings, out_dir, workers=workers,
+                                         resume=resume, scheduler=scheduler,
+                                         progress=progress, log=terminal.progress),
+        write_performance, kept="the points are kept: --resume writes the files",
+        chunks="lines")
     summary = terminal_summary(document, out_dir)
     terminal.result(summary.headline, "\n".join(summary.lines))
     if not document["points_converged"]:
