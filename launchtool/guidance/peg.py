@@ -96,9 +96,18 @@ class GuidanceTarget(NamedTuple):
     raan_rad: float
 
 
-def no_guidance_target() -> GuidanceTarget:
+class NoGuidance(NamedTuple):
+    """What a mission that guides no phase carries instead of a :class:`GuidanceTarget`.
+    Being another type, it lets the propagator leave the guided integrator and this
+    module's cycle uncompiled for it (a third of a first 3DOF run's compile time); a
+    mission with a guided phase is another specialisation of the propagator."""
+
+    guided_phases: int  # 0: the marker carries nothing
+
+
+def no_guidance_target() -> NoGuidance:
     """The record of a mission that guides no phase."""
-    return GuidanceTarget(0.0, SPEED_CIRCULAR, 0.0, 0.0, 0.0, PLANE_ENGAGEMENT, 0.0, 0.0)
+    return NoGuidance(0)
 
 
 @hot

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.guidance.peg import GuidanceTarget, guided_axis, no_guidance_target
+from launchtool.guidance.peg import GuidanceTarget, NoGuidance, guided_axis, no_guidance_target
 from launchtool.guidance.phase_start import PS_T_START
 from launchtool.numerics import bracket, hot, value_at, wrap_pi
 
@@ -69,7 +69,7 @@ class Steering(NamedTuple):
     table: np.ndarray  # (3, n)
     theta0_rad: float  # attitude the first flown phase starts from
     psi0_rad: float
-    guidance: GuidanceTarget
+    guidance: GuidanceTarget | NoGuidance  # NoGuidance: no phase is guided
 
 
 class SteeringLaw(NamedTuple):

@@ -91,6 +91,7 @@ from launchtool.guidance.peg import (
     ST_TAU,
     ST_VE,
     GuidanceTarget,
+    NoGuidance,
     engage,
     peg_cycle,
 )
@@ -225,7 +226,7 @@ class Guidance(NamedTuple):
     ones: its state (GS_* slots), its vector work rows (GW_ROWS x 3), the stage table of
     the burn left (MAX_STAGES x ST_SIZE) and each stage's burn time (s)."""
 
-    target: GuidanceTarget
+    target: GuidanceTarget | NoGuidance  # NoGuidance: no phase is guided
     state: np.ndarray
     work: np.ndarray
     stage_table: np.ndarray
@@ -255,7 +256,7 @@ class Flight(NamedTuple):
 
 
 @njit(cache=True)
-def new_guidance(target: GuidanceTarget) -> Guidance:
+def new_guidance(target: GuidanceTarget | NoGuidance) -> Guidance:
     """The guidance of a flight, not yet engaged."""
     return Guidance(target, np.zeros(GS_SIZE), np.zeros((GW_ROWS, 3)),
                     np.zeros((MAX_STAGES, ST_SIZE)), np.zeros(MAX_STAGES))
@@ -1731,6 +1732,29 @@ def _fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row):
     return status, phase_status, steps, rows, length, phase
 
 
+def _carries_guidance(flight) -> bool:
+    """At compile time: does this Flight type carry a guidance target (not NoGuidance)?"""
+    guidance = flight.types[flight.fields.index("guidance")]
+    target = guidance.types[guidance.fields.index("target")]
+    return getattr(target, "instance_class", None) is not NoGuidance
+
+
+def fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row):
+    """:func:`_fly_guided_phase`; compiled only for flights that carry a guidance target."""
+
+
+@overload(fly_guided_phase, jit_options=HOT_OPTIONS)
+def _fly_guided_phase_when_guided(problem, dyn, phase, t, y, ps, flight, row):
+    if not _carries_guidance(flight):
+        # No phase of the mission is guided (steering_record): never called.
+        return lambda problem, dyn, phase, t, y, ps, flight, row: (
+            STATUS_DIVERGED, STATUS_RUNNING, row * 0, row * 0, 0.0, phase)
+
+    def impl(problem, dyn, phase, t, y, ps, flight, row):
+        return _fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row)
+    return impl
+
+
 @njit(cache=True, inline="always")
 def _flight_status(status, integration_status, phase_status, kind):
     """The flight's status after a phase, and whether the flight stops there: an integration
@@ -1764,7 +1788,7 @@ def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_t
             phase = _fire_due(dyn, phase, t, y, ps, flight.events, _depletion_rule(problem, p),
                               flight.ws[1][0], t)
         if phase.law.law == LAW_GUIDED:
-            flown = _fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row)
+            flown = fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row)
         elif is_rigid_body(dyn, phase):
             flown = _fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row)
         else:
