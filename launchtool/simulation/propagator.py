@@ -1210,27 +1210,6 @@ def integrate_phase_6dof(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_s
     return STATUS_RUNNING, rows, t_end, phase
 
 
-def fly_rigid_body_phase(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary,
-                         dstate, rec, rec_start, events, g, rule):
-    """:func:`integrate_phase_6dof`; compiled only for problems that carry a rigid body."""
-
-
-@overload(fly_rigid_body_phase, jit_options=HOT_OPTIONS)
-def _fly_rigid_body_phase(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary,
-                          dstate, rec, rec_start, events, g, rule):
-    if not _carries_rigid_body(dyn):
-        def stub(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate, rec,
-                 rec_start, events, g, rule):
-            return STATUS_DIVERGED, 0, t0, phase  # never flown: no closed-loop 6DOF phase
-        return stub
-
-    def impl(dyn, end, phase, t0, y0, length, ps, ws, y_out, local_summary, dstate, rec,
-             rec_start, events, g, rule):
-        return integrate_phase_6dof(dyn, end, phase, t0, y0, length, ps, ws, y_out,
-                                    local_summary, dstate, rec, rec_start, events, g, rule)
-    return impl
-
-
 @njit(cache=True, inline="always")
 def _depletion_rule(problem, p: int) -> DepletionRule:
     """Which elements running dry end phase ``p``'s flight: not the one whose burnout ends
@@ -1681,7 +1660,7 @@ def _fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row):
     length, phase_status = _known_length(problem, dyn, phase, t, y, ps, flight.events)
     ps[PS_LENGTH] = length
     end = _phase_end(problem, phase.index)
-    status, steps, t_reached, phase = fly_rigid_body_phase(
+    status, steps, t_reached, phase = integrate_phase_6dof(
         dyn, end, phase, t, y, length, ps, flight.ws, flight.y_end, flight.local,
         flight.dstate, flight.rec, row, flight.events, flight.event_g,
         _depletion_rule(problem, phase.index))
@@ -1739,6 +1718,22 @@ def _carries_guidance(flight) -> bool:
     return getattr(target, "instance_class", None) is not NoGuidance
 
 
+def fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row):
+    """:func:`_fly_6dof_phase`; compiled only for problems that carry a rigid body."""
+
+
+@overload(fly_6dof_phase, jit_options=HOT_OPTIONS)
+def _fly_6dof_phase_when_rigid(problem, dyn, phase, t, y, ps, flight, row):
+    if not _carries_rigid_body(dyn):
+        # A point-mass model (is_rigid_body is false for every phase): never called.
+        return lambda problem, dyn, phase, t, y, ps, flight, row: (
+            STATUS_DIVERGED, STATUS_RUNNING, row * 0, row * 0, 0.0, phase)
+
+    def impl(problem, dyn, phase, t, y, ps, flight, row):
+        return _fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row)
+    return impl
+
+
 def fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row):
     """:func:`_fly_guided_phase`; compiled only for flights that carry a guidance target."""
 
@@ -1790,7 +1785,7 @@ def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_t
         if phase.law.law == LAW_GUIDED:
             flown = fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row)
         elif is_rigid_body(dyn, phase):
-            flown = _fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row)
+            flown = fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row)
         else:
             flown = _fly_point_mass_phase(problem, dyn, phase, t, y, ps, flight, row)
         integration_status, phase_status, steps, rows, length, previous = flown
