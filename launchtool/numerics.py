@@ -136,8 +136,9 @@ class HotDispatcher(CPUDispatcher):
     not one per constant. Numba types a constant argument as its literal and compiles a
     specialisation for it, each as long to compile as the function and everything linked
     beneath it: the integrators were compiled twice (for row 0 and for a row variable), a
-    quarter of the first run. Boolean constants stay literal: numba prunes the branches on
-    them (``full``, the derivative without the recorded angles)."""
+    quarter of the first run. Boolean constants are compiled as bool likewise: the
+    derivative was compiled twice, with and without its derived quantities (``full``), for
+    a branch that costs nothing at run time."""
 
     def get_call_template(self, args: tuple, kws: dict) -> tuple:
         """Numba's call template, for the arguments with integer constants as int64."""
@@ -146,7 +147,8 @@ class HotDispatcher(CPUDispatcher):
 
 
 def _int64_if_constant(argument_type: types.Type) -> types.Type:
-    return (types.unliteral(argument_type) if isinstance(argument_type, types.IntegerLiteral)
+    return (types.unliteral(argument_type)
+            if isinstance(argument_type, (types.IntegerLiteral, types.BooleanLiteral))
             else argument_type)
 
 
