@@ -6,20 +6,46 @@ import sys
 
 import numpy as np
 from numba import njit, types
+from numba.core.caching import Cache
+from numba.core.cpu import CPUContext
 from numba.core.registry import CPUDispatcher
+from numba.core.runtime import nrt
 
-# Numba's array library, loaded with the rest of its implementations at the first compiled
-# call (or cache load) of a process, imports scipy.linalg only to see whether BLAS is there
-# for np.convolve and np.correlate (which this package does not compile): 0.15 s of every
-# command's start. Loaded here with that probe failing, it uses its own loops for those two;
-# np.dot and np.linalg in compiled code still find BLAS (they import it when compiled).
+# Numba's array library, loaded with the rest of its implementations when the compiler's
+# context is first refreshed, imports scipy.linalg only to see whether BLAS is there for
+# np.convolve and np.correlate (which this package does not compile): 0.15 s. Loaded with
+# that probe failing, it uses its own loops for those two; np.dot and np.linalg in compiled
+# code still find BLAS (they import it when compiled).
 _BLAS_PROBE = "scipy.linalg.cython_blas"
-if "numba.np.arraymath" not in sys.modules and _BLAS_PROBE not in sys.modules:
-    sys.modules[_BLAS_PROBE] = None  # type: ignore[assignment]  # import raises ImportError
-    try:
-        import numba.np.arraymath  # noqa: F401
-    finally:
-        del sys.modules[_BLAS_PROBE]
+_load_registries = CPUContext.load_additional_registries
+
+
+def _load_registries_without_blas_probe(context: CPUContext) -> None:
+    if "numba.np.arraymath" not in sys.modules and _BLAS_PROBE not in sys.modules:
+        sys.modules[_BLAS_PROBE] = None  # type: ignore[assignment]  # import raises ImportError
+        try:
+            import numba.np.arraymath  # noqa: F401
+        finally:
+            del sys.modules[_BLAS_PROBE]
+    _load_registries(context)
+
+
+CPUContext.load_additional_registries = _load_registries_without_blas_probe  # type: ignore[method-assign]
+
+
+# Numba refreshes its compiler's context (imports and installs every implementation it
+# has: 0.2 s) before it loads a function from its cache, although the machine code it loads
+# needs only the runtime's symbols. Loaded without it, a command whose functions all come
+# from the cache never pays it; the first compilation of a process refreshes the context
+# itself (numba's compiler does, whatever loaded before).
+def _load_overload_without_refresh(cache: Cache, sig: object, target_context: CPUContext
+                                   ) -> object:
+    nrt.rtsys.initialize(target_context)  # the runtime the loaded code calls
+    with cache._guard_against_spurious_io_errors():
+        return cache._load_overload(sig, target_context)
+
+
+Cache.load_overload = _load_overload_without_refresh  # type: ignore[method-assign]
 
 
 @njit(cache=True, inline="always")
