@@ -157,22 +157,22 @@ HOT_OPTIONS = {"_nrt": False} if REFCOUNT_FREE else {}
 
 
 class HotDispatcher(CPUDispatcher):
-    """The dispatcher of :func:`hot` functions: called from compiled code with an integer
-    constant (``rec_start=0``, a stage row ``K1``), it compiles the specialisation for int64,
-    not one per constant. Numba types a constant argument as its literal and compiles a
-    specialisation for it, each as long to compile as the function and everything linked
-    beneath it: the integrators were compiled twice (for row 0 and for a row variable), a
-    quarter of the first run. Boolean constants are compiled as bool likewise: the
-    derivative was compiled twice, with and without its derived quantities (``full``), for
-    a branch that costs nothing at run time."""
+    """The dispatcher of :func:`hot` functions: called from compiled code with an integer or
+    boolean constant (``rec_start=0``, a stage row ``K1``, ``full=True``), it compiles the
+    specialisation for int64 or bool, not one per constant. Numba types a constant argument
+    as its literal and compiles a specialisation for it, each as long to compile as the
+    function and everything linked beneath it: the integrators were compiled twice (for
+    row 0 and for a row variable), a quarter of the first run, and the derivative twice
+    (with and without its derived quantities), for a branch that costs nothing at run
+    time."""
 
     def get_call_template(self, args: tuple, kws: dict) -> tuple:
-        """Numba's call template, for the arguments with integer constants as int64."""
-        return super().get_call_template(tuple(_int64_if_constant(a) for a in args),
-                                         {k: _int64_if_constant(a) for k, a in kws.items()})
+        """Numba's call template, for the arguments with constants as their variables' types."""
+        return super().get_call_template(tuple(_variable_type(a) for a in args),
+                                         {k: _variable_type(a) for k, a in kws.items()})
 
 
-def _int64_if_constant(argument_type: types.Type) -> types.Type:
+def _variable_type(argument_type: types.Type) -> types.Type:
     return (types.unliteral(argument_type)
             if isinstance(argument_type, (types.IntegerLiteral, types.BooleanLiteral))
             else argument_type)
@@ -180,8 +180,8 @@ def _int64_if_constant(argument_type: types.Type) -> types.Type:
 
 def hot(function):
     """``njit(cache=True)`` for a hot-path function that allocates nothing: compiled without
-    reference counting (see :data:`REFCOUNT_FREE`), once for every integer argument
-    (:class:`HotDispatcher`)."""
+    reference counting (see :data:`REFCOUNT_FREE`), once for every integer and boolean
+    argument (:class:`HotDispatcher`)."""
     dispatcher = HotDispatcher(py_func=function, locals={},
                                targetoptions={"nopython": True, "boundscheck": None,
                                               **HOT_OPTIONS})

@@ -27,9 +27,11 @@ below inlined into it) flies each phase in named parts: the hand-over at its sta
 (:func:`_hand_over`: ignition times, the attitude and air data the phase starts from); its
 length (:func:`_known_length`, or the march, :func:`_march_length`); the integrator that
 flies it, point mass, 6DOF rigid body or guided (:func:`_fly_point_mass_phase`,
-:func:`_fly_6dof_phase`, :func:`_fly_guided_phase`); the landing on its event, written once
-(:func:`_land_on_event`: the state events and the guided insertion cutoff differ only in
-their bracket and in what they check afterwards); and the bookkeeping
+:func:`_fly_6dof_phase`, :func:`_fly_guided_phase`; the last two through overloads that
+compile to stubs for a problem without a rigid body or a guided phase); the landing on
+its event, written once (:func:`_land_on_event`: the state events and the guided
+insertion cutoff differ only in their bracket and in what they check afterwards); and the
+bookkeeping
 (:func:`_flight_status`). The arrays that travel together go as records: the recorded
 history (:class:`Recorder`), the guidance (:class:`Guidance`), all the arrays a phase is
 flown into (:class:`Flight`), and how a phase ends (:class:`PhaseEnd`).

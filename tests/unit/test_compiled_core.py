@@ -182,6 +182,44 @@ def test_hot_functions_compile_once_for_integer_constants() -> None:
     assert len(_scaled_njit.signatures) == 2, "the control compiled once: the check is blind"
 
 
+def _chosen_plain(x: float, flag: bool) -> float:
+    return x if flag else -x
+
+
+_chosen_hot = HotDispatcher(py_func=_chosen_plain, locals={},
+                            targetoptions={"nopython": True, **HOT_OPTIONS})
+_chosen_njit = njit(_chosen_plain)
+
+
+@njit
+def _call_with_boolean_constants(x: float) -> float:
+    return _chosen_hot(x, True) + _chosen_hot(x, False) + _chosen_njit(x, True) + _chosen_njit(
+        x, False)
+
+
+def test_hot_functions_compile_once_for_boolean_constants() -> None:
+    """Called with True and with False (the derivative's ``full``), a hot function compiles
+    one specialisation (bool), where numba's own dispatcher compiles one per constant."""
+    assert _call_with_boolean_constants(2.0) == 0.0
+    assert [str(s) for s in _chosen_hot.signatures] == ["(float64, bool)"]
+    assert len(_chosen_njit.signatures) == 2, "the control compiled once: the check is blind"
+
+
+def test_only_a_mission_with_a_guided_phase_carries_the_guidance() -> None:
+    """The guidance target is in the problem's type only when a phase is guided: the sample
+    mission carries the NoGuidance marker (its propagator leaves the guided code out), the
+    guided variant a GuidanceTarget, and each flies to its documented end."""
+    from launchtool.guidance.peg import GuidanceTarget, NoGuidance
+    from launchtool.simulation.results import Status
+
+    plain, plain_info, _ = prepare(HEAVY)
+    guided, guided_info, _ = prepare(MISSIONS / "heavy_185km_guided.yaml")
+    assert isinstance(plain.steering.guidance, NoGuidance)
+    assert isinstance(guided.steering.guidance, GuidanceTarget)
+    assert fly(plain, plain_info, record=False).status == Status.INSERTED
+    assert fly(guided, guided_info, record=False).status == Status.INSERTED
+
+
 def test_bracket_near_finds_the_bisection_interval() -> None:
     """The wind lookup's walk from the last bracket finds bisection's interval and weight
     to the bit, from any remembered bracket (stale, at either end, out of range), on the
