@@ -68,26 +68,28 @@ class BatchResult:
         return event_records(names, self.events[k])
 
 
-@njit(cache=True)
-def _fly_case(case, y0, t0, first_phase, ign0, k, status, t_end, y_end, summary, phase_times,
-              steps, phase_ps, events):
-    s, t, y, _ = propagate(
-        case, y0, t0, first_phase, ign0, events[k], steps[k], phase_times[k], phase_ps[k],
-        summary[k],
-        np.zeros(0), np.zeros((0, y0.shape[0])), np.zeros((0, 1)), np.zeros(0, dtype=np.int64),
-    )
-    status[k] = s
-    t_end[k] = t
-    y_end[k] = y
+def _no_record(n_state: int) -> tuple[np.ndarray, ...]:
+    """The recorder's arrays of a flight that records nothing."""
+    return (np.zeros(0), np.zeros((0, n_state)), np.zeros((0, 1)),
+            np.zeros(0, dtype=np.int64))
 
 
 @njit(cache=True, parallel=True)
 def _threaded(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, phase_times,
               steps, phase_ps, events):
+    # propagate itself, called with the arrays a single flight takes: the specialisation
+    # of a single flight, linked here once (no per-case function between them to compile
+    # and link everything again).
+    n_state = y0s.shape[1]
     for i in prange(status.shape[0]):
         k = np.int64(i)  # prange counts unsigned; the typed list indexes signed
-        _fly_case(cases[k], y0s[k], t0, first_phase, ign0, k, status, t_end, y_end, summary,
-                  phase_times, steps, phase_ps, events)
+        s, t, y, _ = propagate(
+            cases[k], y0s[k], t0, first_phase, ign0, events[k], steps[k], phase_times[k],
+            phase_ps[k], summary[k], np.zeros(0), np.zeros((0, n_state)), np.zeros((0, 1)),
+            np.zeros(0, dtype=np.int64))
+        status[k] = s
+        t_end[k] = t
+        y_end[k] = y
 
 
 def propagate_cases(cases: list[Problem], start: Handover | None = None,
@@ -124,8 +126,12 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
             typed.append(case)
         _threaded(typed, y0s, float(t0), int(first_phase), ign0, *outputs)
     else:
+        no_record = _no_record(y0s.shape[1])
         for k, case in enumerate(cases):
-            _fly_case(case, y0s[k], float(t0), int(first_phase), ign0, k, *outputs)
+            s, t, y, _ = propagate(case, y0s[k], float(t0), int(first_phase), ign0,
+                                   result.events[k], result.steps[k], result.phase_times[k],
+                                   result.phase_ps[k], result.summary[k], *no_record)
+            result.status_codes[k], result.time_s[k], result.state[k] = s, t, y
     for k, case in enumerate(cases):
         result.status_codes[k] = cutoff_code(int(result.status_codes[k]), result.state[k],
                                              case.earth)
