@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,7 +50,6 @@ from launchtool.simulation.bindings import (
 )
 from launchtool.simulation.problem import Problem, ProblemInfo, compile_mission
 from launchtool.simulation.records import record_wind, wind_record
-from launchtool.winds.change import WindChangeModel, read_change_models
 from launchtool.winds.model import MONTH_GROUPS, MONTH_LABELS, WindModel
 from launchtool.winds.references import (
     model_month,
@@ -57,6 +57,9 @@ from launchtool.winds.references import (
     month_number,
     read_model_profile,
 )
+
+if TYPE_CHECKING:  # its module imports scipy.optimize (the fit): not for every worker
+    from launchtool.winds.change import WindChangeModel
 
 
 @dataclass(frozen=True)
@@ -187,6 +190,8 @@ def _change_month(source: Path, field: str, name: str, month: int | str | None,
                   files: InputFiles) -> WindChangeMonth:
     """The month of the wind-change model that ``field`` of ``source`` names (None: the
     file's only month)."""
+    from launchtool.winds.change import read_change_models
+
     path = resolve(source, name)  # a file: checked
     try:
         models = read_change_models(path, files)

@@ -29,7 +29,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.special import ndtr, ndtri
-from scipy.stats import qmc, truncnorm
 
 from launchtool.config.dispersions import DispersionEntry, DispersionSet
 
@@ -52,6 +51,8 @@ def unit_draws(dimensions: int, sampling: str, seed: int, indices: Sequence[int]
                 .random(dimensions) for i in indices]
         units = np.array(rows).reshape(len(indices), dimensions)
     elif sampling in ("lhs", "sobol"):
+        from scipy.stats import qmc  # here: scipy.stats costs every worker ~0.5 s to import
+
         engine = (qmc.LatinHypercube(dimensions, seed=seed) if sampling == "lhs"
                   else qmc.Sobol(dimensions, scramble=True, seed=seed))
         with warnings.catch_warnings():  # Sobol's balance warning for non-powers of 2
@@ -81,6 +82,8 @@ def perturbation(entry: DispersionEntry, u: np.ndarray) -> np.ndarray:
     assert entry.lower is not None and entry.upper is not None
     if entry.distribution == "uniform":
         return entry.lower + u * (entry.upper - entry.lower)
+    from scipy.stats import truncnorm  # here: see unit_draws
+
     sigma = entry.sigma_value
     a, b = (entry.lower - entry.mean) / sigma, (entry.upper - entry.mean) / sigma
     return truncnorm.ppf(u, a, b, loc=entry.mean, scale=sigma)

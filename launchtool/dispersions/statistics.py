@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from launchtool.dispersions.samples import STATUSES
 from launchtool.simulation.results import CUTOFF_CODES, Status
@@ -38,6 +37,15 @@ GAUSSIAN_SIGMAS = 3.0
 def _check_fraction(name: str, value: float) -> None:
     if not 0.0 < value < 1.0:
         raise ValueError(f"{name} must lie strictly between 0 and 1, got {value!r}")
+
+
+def _stats():
+    """scipy.stats, imported on first use: the sample workers import this module (the
+    procedures' success rules) but compute no statistics, and scipy.stats costs a worker
+    process ~0.5 s to import."""
+    from scipy import stats
+
+    return stats
 
 
 def _check_binomial(successes: int, trials: int, confidence: float) -> None:
@@ -61,7 +69,7 @@ def clopper_pearson_lower(successes: int, trials: int, confidence: float) -> flo
     _check_binomial(successes, trials, confidence)
     if successes == 0:
         return 0.0
-    return float(stats.beta.ppf(1.0 - confidence, successes, trials - successes + 1))
+    return float(_stats().beta.ppf(1.0 - confidence, successes, trials - successes + 1))
 
 
 def clopper_pearson_upper(successes: int, trials: int, confidence: float) -> float:
@@ -73,13 +81,13 @@ def clopper_pearson_upper(successes: int, trials: int, confidence: float) -> flo
     _check_binomial(successes, trials, confidence)
     if successes == trials:
         return 1.0
-    return float(stats.beta.ppf(confidence, successes + 1, trials - successes))
+    return float(_stats().beta.ppf(confidence, successes + 1, trials - successes))
 
 
 def _rank_covers(k: int, n: int, probability: float, confidence: float) -> bool:
     # The k-th smallest of n continuous samples is below the (1 - p) quantile exactly when at
     # least k samples fall below it: P(Binomial(n, 1 - p) >= k).
-    return bool(stats.binom.sf(k - 1, n, 1.0 - probability) >= confidence)
+    return bool(_stats().binom.sf(k - 1, n, 1.0 - probability) >= confidence)
 
 
 def order_statistic_index(n: int, probability: float, confidence: float) -> int | None:
@@ -98,7 +106,7 @@ def order_statistic_index(n: int, probability: float, confidence: float) -> int 
         return None
     # The binomial quantile gives the answer up to float rounding; the coverage is monotone
     # decreasing in k, so walk from there to the exact boundary.
-    k = int(stats.binom.ppf(1.0 - confidence, n, 1.0 - probability)) + 1
+    k = int(_stats().binom.ppf(1.0 - confidence, n, 1.0 - probability)) + 1
     k = min(max(k, 1), n)
     while k >= 1 and not _rank_covers(k, n, probability, confidence):
         k -= 1
@@ -286,7 +294,7 @@ def sensitivity(inputs: dict[str, np.ndarray], output: np.ndarray) -> list[dict]
             # Correlation is undefined (scipy returns nan); no co-variation means 0.
             spearman = pearson = 0.0
         else:
-            spearman = float(stats.spearmanr(col, y).statistic)
+            spearman = float(_stats().spearmanr(col, y).statistic)
             pearson = float(np.corrcoef(col, y)[0, 1])
         rows.append({"name": name, "spearman": spearman, "pearson": pearson,
                      "standardised_coefficient": None, "variance_share": None,
