@@ -24,7 +24,7 @@ from launchtool.dispersions.procedures import Procedure, SampleFlight
 from launchtool.dispersions.samples import SampleResult
 from launchtool.dispersions.sampling import SampleDraws
 from launchtool.dispersions.statistics import Table
-from launchtool.simulation.run import Trajectory, fly, resample_history
+from launchtool.simulation.run import Q_ALPHA, Trajectory, fly, resample_history
 
 ENVELOPE_STEP_S = 1.0
 
@@ -49,6 +49,9 @@ class SampleFlyer:
         self.envelope_time_s = np.arange(0.0, envelope_end_s + 1e-9, ENVELOPE_STEP_S)
         # --histories: the decimated grid (empty: no histories)
         self.history_time_s = history_times(history_end_s)
+        # What each chunk's flights record: q-alpha alone (the envelope) unless the
+        # histories are kept.
+        self.record = True if self.history_time_s.size else Q_ALPHA
         # The summary of each sample's wind, when the winds differ (name -> unit).
         self.wind_summary = wind_summary
         self.wind_columns = dict(SUMMARY_UNITS) if wind_summary is not None else {}
@@ -83,8 +86,8 @@ class SampleFlyer:
         flown = []
         for k in range(len(indices)):
             interruption.check()  # a signal stops between samples (the chunk is dropped)
-            flown.append(self._measure(self.procedure.fly(values[k], int(indices[k])),
-                                       values[k]))
+            flown.append(self._measure(self.procedure.fly(values[k], int(indices[k]),
+                                                          self.record), values[k]))
         # A signal during the last sample may have cut its re-optimisation short (the
         # driver stops at an iteration boundary): that row is not the sample's, so the
         # chunk is dropped too, never committed.
@@ -105,9 +108,11 @@ class SampleFlyer:
         times = self.envelope_time_s
         # A sample not launched has no envelope and no history: NaN throughout, as after a
         # flight's end.
-        end_s = history["time"][-1] if sample.launched else -math.inf
-        envelope = np.where(times <= end_s, resample_history(history, "q_alpha", times),
-                            math.nan)
+        if sample.launched:
+            envelope = np.where(times <= history["time"][-1],
+                                resample_history(history, "q_alpha", times), math.nan)
+        else:
+            envelope = np.full(times.shape, math.nan)
         kept = None
         if self.history_time_s.size:
             kept = decimated(history, self.history_time_s)

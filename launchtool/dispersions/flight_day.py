@@ -43,6 +43,7 @@ from launchtool.dispersions.procedures import (
     TO_TARGET,
     Procedure,
     ProcedureMarkdown,
+    Record,
     SampleFlight,
     register,
 )
@@ -196,8 +197,11 @@ class FlightDay(Procedure):
         return case._replace(wind=wind_record(wind), integration=case.integration._replace(
             burn_past_depletion=True))
 
-    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
-        """Design the day, then fly the design (and the plan) in the wind at launch."""
+    def fly(self, values: np.ndarray | None, index: int | None = None,
+            record: Record = True) -> SampleFlight:
+        """Design the day, then fly the design (and the plan) in the wind at launch (the
+        plan's flight recorded only for a whole history: it is the sample's flight only
+        when the day is a no-go, and then kept for --only alone)."""
         measured_wind = self.measured_wind(values)
         verdict = self.designer.design(measured_wind)
         if values is None and not verdict.go:
@@ -205,7 +209,7 @@ class FlightDay(Procedure):
             raise ResultError(f"the plan's own wind has no day's design within the placards "
                               f"({verdict.reason}: {verdict.detail}): nothing to disperse")
         wind = self.launch_wind(measured_wind, index)
-        plan_flight = self._fly(self.launched_case(values, wind, None))
+        plan_flight = self._fly(self.launched_case(values, wind, None), record is True)
         plan = measured(plan_flight, self.info.mission.target)
         paired = {"plan_status": plan.status, "plan_margin_kg": plan.propellant_margin_kg,
                   "plan_max_q_alpha_Pa_rad": plan_flight.placards.max_q_alpha_Pa_rad,
@@ -217,7 +221,7 @@ class FlightDay(Procedure):
             result = FlightDayResult(status, NOT_LAUNCHED, math.nan, no_go_reason=verdict.reason,
                                      trajectories=verdict.trajectories + 1, **paired)
             return SampleFlight(result, plan_flight, launched=False)
-        flight = self._fly(self.launched_case(values, wind, verdict))
+        flight = self._fly(self.launched_case(values, wind, verdict), record)
         launched = measured(flight, self.info.mission.target)
         last = flight.phases[-1]
         result = FlightDayResult(**{**vars(launched), "trajectories": verdict.trajectories + 2,
@@ -226,8 +230,8 @@ class FlightDay(Procedure):
                                  go=True, design_margin_kg=verdict.margin_kg, **paired)
         return SampleFlight(result, flight)
 
-    def _fly(self, case: Problem) -> Trajectory:
-        return fly(case, self.info, record=True, model=self.model)
+    def _fly(self, case: Problem, record: Record) -> Trajectory:
+        return fly(case, self.info, record=record, model=self.model)
 
     # -- the report -------------------------------------------------------------------------
     def column_attributes(self) -> dict[str, dict[str, Any]]:

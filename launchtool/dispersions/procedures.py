@@ -25,7 +25,7 @@ import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
@@ -65,10 +65,15 @@ from launchtool.optimize.upper_stage import (
 from launchtool.outputs.reports import fmt, markdown_table
 from launchtool.simulation.problem import Problem, compile_mission
 from launchtool.simulation.results import Status
-from launchtool.simulation.run import Trajectory, fly
+from launchtool.simulation.run import Q_ALPHA, Trajectory, fly
 
 TO_TARGET = SuccessRule("inserted with propellant left and every target condition within "
                         "tolerance", requires_target=True)
+
+
+#: What a sample's flight records (``Procedure.fly``): its whole history (True: --histories,
+#: --only), or q-alpha alone (:data:`~launchtool.simulation.run.Q_ALPHA`: its envelope).
+Record = bool | Literal["q_alpha"]
 
 
 @dataclass(frozen=True)
@@ -136,15 +141,18 @@ class Procedure(ABC):
         """The wind a sample flies (its profile or draw, times its speed scale)."""
         return flown_wind(self.problem, self.info, self.inputs, values)
 
-    def fly_plan(self, values: np.ndarray | None) -> Trajectory:
-        """The sample flown on the plan, recorded."""
-        return fly(self.case(values), self.info, record=True, model=self.model)
+    def fly_plan(self, values: np.ndarray | None, record: Record = True) -> Trajectory:
+        """The sample flown on the plan, recorded (wholly, or its q-alpha alone)."""
+        return fly(self.case(values), self.info, record=record, model=self.model)
 
     @abstractmethod
-    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
+    def fly(self, values: np.ndarray | None, index: int | None = None,
+            record: Record = True) -> SampleFlight:
         """Fly one sample: its flown input values (one per bound input, file units), or
         ``None`` for the undispersed vehicle; ``index``, its number in the set (what a
-        draw of its own, beside the unit cube's, is seeded by)."""
+        draw of its own, beside the unit cube's, is seeded by); ``record``, what its
+        flight must record at least (the whole history, or :data:`Q_ALPHA` when the flyer
+        keeps only its q-alpha envelope)."""
 
     def column_attributes(self) -> dict[str, dict[str, Any]]:
         """HDF5 attributes of its own columns beside their units (a code's names), by
@@ -191,9 +199,10 @@ class OpenLoop(Procedure):
         case = super().case(values)
         return case._replace(integration=case.integration._replace(burn_past_depletion=True))
 
-    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
+    def fly(self, values: np.ndarray | None, index: int | None = None,
+            record: Record = True) -> SampleFlight:
         """The plan as it flies."""
-        flight = self.fly_plan(values)
+        flight = self.fly_plan(values, record)
         return SampleFlight(measured(flight, self.info.mission.target), flight)
 
     def _wanted(self) -> dict[str, float]:
@@ -303,9 +312,11 @@ class Retarget(Procedure):
             self.plan_start = UpperStageStart.of(nominal, self.handover_phase,
                                                  self.upper_problem)
 
-    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
+    def fly(self, values: np.ndarray | None, index: int | None = None,
+            record: Record = True) -> SampleFlight:
         """The first stage on the plan; the upper stage re-planned from wherever it hands
-        over, whatever the plan's own upper-stage steering would have done from there."""
+        over, whatever the plan's own upper-stage steering would have done from there
+        (recorded wholly whatever ``record`` asks: the hand-over is read from it)."""
         flight = self.fly_plan(values)
         result = measured(flight, self.info.mission.target)
         if np.any(flight.history["phase"] == self.handover_phase):
@@ -394,9 +405,10 @@ class Guided(Procedure):
         re-plans from is where the guidance takes over."""
         return with_guided_upper_stage(plan)
 
-    def fly(self, values: np.ndarray | None, index: int | None = None) -> SampleFlight:
+    def fly(self, values: np.ndarray | None, index: int | None = None,
+            record: Record = True) -> SampleFlight:
         """The flight, with the last guidance cycle's verdict once the guidance ran."""
-        flight = self.fly_plan(values)
+        flight = self.fly_plan(values, record)
         result = measured(flight, self.info.mission.target)
         last = flight.phases[-1]
         if last.flown:

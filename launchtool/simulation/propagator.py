@@ -211,7 +211,9 @@ class PhaseEnd(NamedTuple):
 
 class Recorder(NamedTuple):
     """The recorded history, a row per step start and phase end: time (s), state, derived
-    quantities (AX_* channels) and phase index. Arrays of no rows record nothing."""
+    quantities (AX_* channels) and phase index. Arrays of no rows record nothing; a
+    derived-quantity array of one column records q-alpha alone there (and no state: the
+    flight then derives only what it reads, as unrecorded)."""
 
     t: np.ndarray
     y: np.ndarray
@@ -612,11 +614,15 @@ def _keep_larger(summary: np.ndarray, local: np.ndarray, value: int, time: int):
 
 @hot
 def _record(rec: Recorder, row: int, t: float, y: np.ndarray, aux: np.ndarray, p: int):
-    """Row ``row`` of the history, when the recorder has room for it."""
+    """Row ``row`` of the history, when the recorder has room for it (q-alpha alone in a
+    recorder of one derived column)."""
     if row < rec.t.shape[0]:
         rec.t[row] = t
-        copy_into(rec.y[row], y)
-        copy_into(rec.aux[row], aux)
+        if rec.aux.shape[1] == 1:
+            rec.aux[row, 0] = aux[AX_Q_ALPHA]
+        else:
+            copy_into(rec.y[row], y)
+            copy_into(rec.aux[row], aux)
         rec.phase[row] = p
 
 
@@ -1800,7 +1806,8 @@ def propagate(problem, y0, t0, first_phase, ign0, events, steps_out, phase_times
 
     Outputs: ``steps_out[p]`` steps used, ``phase_times[p] = (start, end)``, the phase-start
     values (ignition times included) of each phase, ``events`` with the firings of this
-    flight, the placard ``summary`` and, when ``rec_t`` has room, the recorded history.
+    flight, the placard ``summary`` and, when ``rec_t`` has room, the recorded history
+    (time, phase and q-alpha alone when ``rec_aux`` has one column: :class:`Recorder`).
     Returns ``(status, t_end, y_end, rows)``.
     """
     n_state = y0.shape[0]
@@ -1812,9 +1819,10 @@ def propagate(problem, y0, t0, first_phase, ign0, events, steps_out, phase_times
                     new_guidance(problem.steering.guidance),  # engaged at the first guided
                     dstate, np.zeros(n_ps), np.empty(n_state), events,
                     np.zeros((events.shape[0], 2)), np.empty_like(events))
-    # A flight that records derives every channel at its step starts; one that does not,
-    # only those it reads itself.
-    flight.ws[2][W_COUNT, WC_ALL_CHANNELS] = 1.0 if rec_t.shape[0] > 0 else 0.0
+    # A flight that records its whole history derives every channel at its step starts;
+    # one that does not (or records q-alpha alone), only those it reads itself.
+    flight.ws[2][W_COUNT, WC_ALL_CHANNELS] = (1.0 if rec_t.shape[0] > 0
+                                              and rec_aux.shape[1] > 1 else 0.0)
     y = y0.copy()
     summary[:] = 0.0
     status, t, row = _fly_phases(problem, flight, first_phase, ign0, t0, y, np.zeros(n_ps),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -81,12 +82,21 @@ def start_of(problem: Problem) -> Handover:
     return Handover(problem.initial_state, 0.0, 0, np.zeros(problem.layout.n_elements))
 
 
-def fly(problem: Problem, info: ProblemInfo, record: bool = True,
+#: ``fly(..., record=Q_ALPHA)``: the history holds ``time``, ``phase`` and ``q_alpha`` alone,
+#: the rows a whole record has (what a dispersed sample's q-alpha envelope is taken from),
+#: and the flight derives only what it reads itself, as an unrecorded one: the same
+#: flight, bit for bit, at an unrecorded flight's cost.
+Q_ALPHA = "q_alpha"
+
+
+def fly(problem: Problem, info: ProblemInfo, record: bool | Literal["q_alpha"] = True,
         model: str = "3dof", handover: Handover | None = None) -> Trajectory:
     """Propagate the problem from its initial state (or a hand-over) and collect the
-    result."""
+    result: its whole history (``record`` True), none (False), or its q-alpha alone
+    (:data:`Q_ALPHA`)."""
     n_phases = problem.phases.end_kind.shape[0]
     n_elements = problem.layout.n_elements
+    whole = record is True
     capacity = record_capacity(problem) if record else 0
     if record and model == "6dof":
         # The 6DOF's fine, sample-aligned steps: size the record from a first flight (which
@@ -99,8 +109,9 @@ def fly(problem: Problem, info: ProblemInfo, record: bool = True,
     phase_ps = np.zeros((n_phases, PS_IGNITION + n_elements))
     summary = np.zeros(SU_SIZE)
     rec_t = np.zeros(capacity)
-    rec_y = np.zeros((capacity, n_state))
-    rec_aux = np.zeros((capacity, ch.AX_SIZE))
+    # (A recorder of one derived column and no state records q-alpha alone.)
+    rec_y = np.zeros((capacity, n_state if whole else 0))
+    rec_aux = np.zeros((capacity, ch.AX_SIZE if whole else 1))
     rec_phase = np.zeros(capacity, dtype=np.int64)
     start = handover or start_of(problem)
     events = (unfired_events(problem.events.kind.shape[0]) if start.events is None
@@ -119,10 +130,13 @@ def fly(problem: Problem, info: ProblemInfo, record: bool = True,
         propellant=y_end[layout.propellant:layout.propellant + n_elements].copy(),
         model=model, mission_events=event_records(info.event_names, events),
     )
-    if record:
+    if whole:
         trajectory.history = build_history(problem, model, rec_t[:rows], rec_y[:rows],
                                            rec_aux[:rows], rec_phase[:rows])
         trajectory.events = build_events(trajectory)
+    elif record:
+        trajectory.history = {"time": rec_t[:rows], "phase": rec_phase[:rows],
+                              "q_alpha": rec_aux[:rows, 0]}
     return trajectory
 
 

@@ -458,8 +458,8 @@ def test_a_procedure_is_one_class(sample_run, tmp_path: Path, monkeypatch) -> No
         success = SuccessRule("inserted, whatever is left", requires_target=False)
         columns = {"q_alpha_share": "1"}
 
-        def fly(self, values, index=None):
-            flown = super().fly(values, index)
+        def fly(self, values, index=None, record=True):
+            flown = super().fly(values, index, record)
             share = (flown.result.placards.max_q_alpha_Pa_rad
                      / self.info.mission.placards.max_q_alpha_Pa_rad)
             return SampleFlight(LoadsResult(**vars(flown.result), q_alpha_share=share),
