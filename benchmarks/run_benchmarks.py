@@ -41,6 +41,8 @@ TARGETS = {
     "first_run_compile_s": "<= 30 (issue 22)",
     "compare_wall_s": "(no target)",
     "dispersions_open_loop_samples_per_s": ">= 1200 (2 workers; issue 22)",
+    "dispersions_open_loop_1_worker_samples_per_s": "(no target: the 2-worker speedup's base)",
+    "dispersions_open_loop_2_workers_speedup": ">= 1.8 (2 workers over 1; issue 22)",
     "dispersions_retarget_samples_per_s": ">= 80 (2 workers; issue 22)",
     "dispersions_retarget_2000_wall_s": "<= 420 (7 min)",
     "guided_to_open_loop_cost_ratio": "<= 1.5",
@@ -72,6 +74,7 @@ TARGETS = {
                                     "2 workers, the whole command)",
 }
 DASK_RUNS = 3  # alternating pool and Dask runs of 2000 samples: the median of each
+SCALING_RUNS = 3  # alternating 2- and 1-worker open-loop runs: the median of each
 RSS_POLL_S = 0.1
 
 
@@ -256,8 +259,7 @@ def bench_dispersions(figures: dict[str, float], full: bool) -> None:
         plan_dir = Path(tmp)
         subprocess.run(cli("dispersions", str(HEAVY), "--samples", "4", "--workers", "1",
                            "--out", str(plan_dir)), check=True, capture_output=True)
-        report = _dispersions(plan_dir, "--samples", "2000", "--procedure", "open_loop")
-        figures["dispersions_open_loop_samples_per_s"] = report["samples_per_s"]
+        bench_open_loop_scaling(figures, plan_dir)
         samples = "2000" if full else "200"
         start = time.perf_counter()
         report = _dispersions(plan_dir, "--samples", samples, "--procedure", "retarget",
@@ -287,6 +289,22 @@ def bench_dispersions(figures: dict[str, float], full: bool) -> None:
                               "flight_day", out=plan_dir / "flight_day")
         figures["dispersions_flight_day_samples_per_s"] = report["samples_per_s"]
         bench_dispersions_dask(figures, plan_dir, full)
+
+
+def bench_open_loop_scaling(figures: dict[str, float], plan_dir: Path) -> None:
+    """2000 open-loop samples on 2 workers and on 1 (this process alone), medians of
+    SCALING_RUNS alternating runs, each rate as the report states it (the local pool's
+    start-up counted: with --steering no plan hides it), and the 2-worker speedup."""
+    open_loop = ("--samples", "2000", "--procedure", "open_loop")
+    rates: dict[str, list[float]] = {"1": [], "2": []}
+    for _ in range(SCALING_RUNS):
+        for workers in rates:
+            rates[workers].append(_dispersions(plan_dir, *open_loop, parallel=(
+                "--workers", workers), out=plan_dir / f"open_loop_{workers}")["samples_per_s"])
+    one, two = (statistics.median(rates[workers]) for workers in ("1", "2"))
+    figures["dispersions_open_loop_samples_per_s"] = two
+    figures["dispersions_open_loop_1_worker_samples_per_s"] = one
+    figures["dispersions_open_loop_2_workers_speedup"] = two / one
 
 
 def bench_availability(figures: dict[str, float], full: bool) -> None:

@@ -21,8 +21,9 @@ import os
 import shutil
 import tempfile
 import zipfile
+from collections import deque
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Protocol
 
@@ -68,7 +69,14 @@ class ProcessExecutor:
     mission's) the processes start at once and warm it, while the caller makes the plan
     and prepares the job; the job's flyer reaches them with their first chunk (a pickle
     in a temporary file, read once per process). :meth:`close` ends a pool that never
-    ran."""
+    ran.
+
+    Until the first chunk comes back from the pool (its processes still importing and
+    warming: with ``--steering`` no plan hides that), this process, warm from preparing
+    the job, flies chunks itself; the pool is kept QUEUED_PER_WORKER chunks ahead, so
+    some are left for it. A chunk's table is the same whoever flies it."""
+
+    QUEUED_PER_WORKER = 2
 
     def __init__(self, workers: int, warm_up: ChunkFlyer | None = None):
         self.workers = workers
@@ -97,16 +105,31 @@ class ProcessExecutor:
         self._pool = None
         payload, digest = payload_of(flyer)
         handle, payload_path = tempfile.mkstemp(prefix="launchtool-flyer-", suffix=".pickle")
+        queue = deque(chunks.items())
+        pending: dict[Future, int] = {}
+
+        def submit() -> None:
+            with _one_numba_thread():  # a process the pool still starts reads it
+                while queue and len(pending) < self.QUEUED_PER_WORKER * self.workers:
+                    k, indices = queue.popleft()
+                    pending[pool.submit(fly_pool_chunk, payload_path, digest, indices)] = k
+
         try:
             with os.fdopen(handle, "wb") as file:
                 file.write(payload)
-            with _one_numba_thread():  # a process the pool still starts reads it
-                pending = {pool.submit(fly_pool_chunk, payload_path, digest, indices): k
-                           for k, indices in chunks.items()}
+            submit()
+            pool_warm = False
             while pending:
+                if not pool_warm and queue and not any(f.done() for f in pending):
+                    # The pool still starts: fly the last chunk waiting here meanwhile.
+                    k, indices = queue.pop()
+                    yield k, flyer.fly_chunk(indices)
+                    continue
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                pool_warm = True
                 for future in done:
                     yield pending.pop(future), future.result()
+                submit()
         finally:
             # Interrupted or failed: drop the queued chunks instead of flying them all.
             pool.shutdown(wait=True, cancel_futures=True)

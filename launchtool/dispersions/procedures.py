@@ -65,7 +65,7 @@ from launchtool.optimize.upper_stage import (
 from launchtool.outputs.reports import fmt, markdown_table
 from launchtool.simulation.problem import Problem, compile_mission
 from launchtool.simulation.results import Status
-from launchtool.simulation.run import Q_ALPHA, Trajectory, fly
+from launchtool.simulation.run import Trajectory, fly
 
 TO_TARGET = SuccessRule("inserted with propellant left and every target condition within "
                         "tolerance", requires_target=True)
@@ -151,7 +151,7 @@ class Procedure(ABC):
         """Fly one sample: its flown input values (one per bound input, file units), or
         ``None`` for the undispersed vehicle; ``index``, its number in the set (what a
         draw of its own, beside the unit cube's, is seeded by); ``record``, what its
-        flight must record at least (the whole history, or :data:`Q_ALPHA` when the flyer
+        flight must record at least (the whole history, or ``run.Q_ALPHA`` when the flyer
         keeps only its q-alpha envelope)."""
 
     def column_attributes(self) -> dict[str, dict[str, Any]]:

@@ -159,8 +159,12 @@ def launch_frame(latitude_deg: float, longitude_deg: float, azimuth_rad: float) 
     north, east, down = np.zeros(3), np.zeros(3), np.zeros(3)
     ned_basis_ecef(lat, lon, north, east, down)
     up = -down
-    downrange = math.cos(azimuth_rad) * north + math.sin(azimuth_rad) * east
-    return np.array([up, downrange, np.cross(downrange, up)])
+    d = math.cos(azimuth_rad) * north + math.sin(azimuth_rad) * east
+    # D0 x U0 written out, as np.cross computes it (bit for bit) at a tenth of its cost
+    # (every dispersed sample of an azimuth draw builds its frame).
+    cross = [d[1] * up[2] - d[2] * up[1], d[2] * up[0] - d[0] * up[2],
+             d[0] * up[1] - d[1] * up[0]]
+    return np.array([up, d, cross])
 
 
 def initial_conditions(mission: Mission, earth: Earth):
