@@ -73,8 +73,9 @@ class ProcessExecutor:
 
     Until the first chunk comes back from the pool (its processes still importing and
     warming: with ``--steering`` no plan hides that), this process, warm from preparing
-    the job, flies chunks itself; the pool is kept QUEUED_PER_WORKER chunks ahead, so
-    some are left for it. A chunk's table is the same whoever flies it."""
+    the job, flies chunks itself, the last ones first; the pool is given QUEUED_PER_WORKER
+    chunks a process until then, the rest once it flies. A chunk's table is the same
+    whoever flies it."""
 
     QUEUED_PER_WORKER = 2
 
@@ -108,28 +109,25 @@ class ProcessExecutor:
         queue = deque(chunks.items())
         pending: dict[Future, int] = {}
 
-        def submit() -> None:
+        def submit(queued: int) -> None:
             with _one_numba_thread():  # a process the pool still starts reads it
-                while queue and len(pending) < self.QUEUED_PER_WORKER * self.workers:
+                while queue and len(pending) < queued:
                     k, indices = queue.popleft()
                     pending[pool.submit(fly_pool_chunk, payload_path, digest, indices)] = k
 
         try:
             with os.fdopen(handle, "wb") as file:
                 file.write(payload)
-            submit()
-            pool_warm = False
+            submit(self.QUEUED_PER_WORKER * self.workers)
+            while queue and not any(future.done() for future in pending):
+                # The pool still starts: this process flies the last chunk meanwhile.
+                k, indices = queue.pop()
+                yield k, flyer.fly_chunk(indices)
+            submit(len(chunks))  # the pool flies: every chunk left, queued at once
             while pending:
-                if not pool_warm and queue and not any(f.done() for f in pending):
-                    # The pool still starts: fly the last chunk waiting here meanwhile.
-                    k, indices = queue.pop()
-                    yield k, flyer.fly_chunk(indices)
-                    continue
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                pool_warm = True
                 for future in done:
                     yield pending.pop(future), future.result()
-                submit()
         finally:
             # Interrupted or failed: drop the queued chunks instead of flying them all.
             pool.shutdown(wait=True, cancel_futures=True)
