@@ -27,7 +27,7 @@ from launchtool.simulation.batch import propagate_cases
 from launchtool.simulation.bindings import apply, bind
 from launchtool.simulation.phases import END_HEATING_BELOW
 from launchtool.simulation.records import wind_record
-from launchtool.simulation.run import fly, prepare
+from launchtool.simulation.run import Q_ALPHA, fly, prepare
 from tests.conftest import MISSIONS, REPO
 
 PACKAGE = REPO / "launchtool"
@@ -230,3 +230,22 @@ def test_unrecorded_flights_fly_the_recorded_flights() -> None:
                 b.start_s, b.end_s, b.heating_at_start_W_m2, b.pitch_start_rad)
         # The placards are the recorded history's maxima at the step starts.
         assert recorded.placards.max_q_alpha_Pa_rad == np.max(recorded.history["q_alpha"])
+
+
+def test_q_alpha_recorder_keeps_the_whole_records_rows() -> None:
+    """A flight that records its q-alpha alone (run.Q_ALPHA, what a dispersed sample's
+    envelope is taken from) keeps the time, phase and q-alpha of every row a whole record
+    has, to the bit, and flies the same flight, at the unrecorded flight's evaluations."""
+    for mission, model in ((HEAVY, "3dof"), (HEAVY, "enhanced"),
+                           (MISSIONS / "heavy_185km_guided.yaml", "3dof")):
+        problem, info, _ = prepare(mission, model=model)
+        whole = fly(problem, info, model=model)
+        q_alpha = fly(problem, info, record=Q_ALPHA, model=model)
+        assert set(q_alpha.history) == {"time", "phase", "q_alpha"}
+        for name in q_alpha.history:
+            assert q_alpha.history[name].tobytes() == whole.history[name].tobytes(), name
+        assert q_alpha.history["time"].size > 100  # a row per step, not a summary
+        np.testing.assert_array_equal(q_alpha.state, whole.state)
+        assert q_alpha.placards == whole.placards
+        assert q_alpha.evaluations == fly(problem, info, record=False,
+                                          model=model).evaluations
