@@ -21,8 +21,9 @@ import os
 import shutil
 import tempfile
 import zipfile
+from collections import deque
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Protocol
 
@@ -68,7 +69,15 @@ class ProcessExecutor:
     mission's) the processes start at once and warm it, while the caller makes the plan
     and prepares the job; the job's flyer reaches them with their first chunk (a pickle
     in a temporary file, read once per process). :meth:`close` ends a pool that never
-    ran."""
+    ran.
+
+    Until the first chunk comes back from the pool (its processes still importing and
+    warming: with ``--steering`` no plan hides that), this process, warm from preparing
+    the job, flies chunks itself, the last ones first; the pool is given QUEUED_PER_WORKER
+    chunks a process until then, the rest once it flies. A chunk's table is the same
+    whoever flies it."""
+
+    QUEUED_PER_WORKER = 2
 
     def __init__(self, workers: int, warm_up: ChunkFlyer | None = None):
         self.workers = workers
@@ -97,12 +106,24 @@ class ProcessExecutor:
         self._pool = None
         payload, digest = payload_of(flyer)
         handle, payload_path = tempfile.mkstemp(prefix="launchtool-flyer-", suffix=".pickle")
+        queue = deque(chunks.items())
+        pending: dict[Future, int] = {}
+
+        def submit(queued: int) -> None:
+            with _one_numba_thread():  # a process the pool still starts reads it
+                while queue and len(pending) < queued:
+                    k, indices = queue.popleft()
+                    pending[pool.submit(fly_pool_chunk, payload_path, digest, indices)] = k
+
         try:
             with os.fdopen(handle, "wb") as file:
                 file.write(payload)
-            with _one_numba_thread():  # a process the pool still starts reads it
-                pending = {pool.submit(fly_pool_chunk, payload_path, digest, indices): k
-                           for k, indices in chunks.items()}
+            submit(self.QUEUED_PER_WORKER * self.workers)
+            while queue and not any(future.done() for future in pending):
+                # The pool still starts: this process flies the last chunk meanwhile.
+                k, indices = queue.pop()
+                yield k, flyer.fly_chunk(indices)
+            submit(len(chunks))  # the pool flies: every chunk left, queued at once
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
