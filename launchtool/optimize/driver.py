@@ -70,13 +70,22 @@ class _Cache:
         steps = np.where(z + steps > hi, -steps, steps)  # stay inside the bounds
         zs = np.repeat(z[None], len(z) + 1, axis=0)
         zs[1:] += np.diag(steps)
-        evaluations = nlp.evaluate(np.array([nlp.full_x(row) for row in zs]))
-        base = self._scaled(evaluations[0])
-        self.z, self.evaluation, self.values = z.copy(), evaluations[0], base
+        # The point itself is flown with its perturbations unless it was just flown (the
+        # solvers ask for the values at a point, then its derivatives): a flight is
+        # deterministic, so the one kept is the one the batch would fly.
+        first = 1 if self.z is not None and np.array_equal(z, self.z) else 0
+        rows = zs[first:]
+        evaluations = nlp.evaluate(np.array([nlp.full_x(row) for row in rows])) if len(rows) \
+            else []
+        if not first:
+            self.z, self.evaluation, self.values = (z.copy(), evaluations[0],
+                                                    self._scaled(evaluations[0]))
+        base = self.values
+        perturbed = [self._scaled(e) for e in evaluations[1 - first:]]
         grads = []
         for part in range(3):
-            columns = [(np.asarray(self._scaled(e)[part]) - np.asarray(base[part])) / h
-                       for e, h in zip(evaluations[1:], steps, strict=True)]
+            columns = [(np.asarray(values[part]) - np.asarray(base[part])) / h
+                       for values, h in zip(perturbed, steps, strict=True)]
             grads.append(np.array(columns).T if columns else np.zeros((0, len(z))))
         self.z_grad, self.grads = z.copy(), grads
         return grads

@@ -23,6 +23,7 @@ from launchtool.optimize.variables import CaseBuilder, VariableBinding
 from launchtool.simulation.batch import BatchResult, propagate_cases
 from launchtool.simulation.orbit import orbit_conditions
 from launchtool.simulation.problem import Problem, ProblemInfo, phase_configuration
+from launchtool.simulation.propagator import EV_HEATING
 from launchtool.simulation.results import PhaseRecord, Status
 from launchtool.simulation.run import Handover, start_of
 from launchtool.simulation.targets import (
@@ -125,6 +126,14 @@ class TrajectoryNLP:
         final = info.final_elements
         self.final_isp_s = float(np.mean([info.vehicle.elements[e].effective_isp_s()
                                           for e in final]))
+        # Where the fairing goes (its heating placard): by a mission event, else at the
+        # start of a phase (None: neither).
+        fairing = self.placards.fairing
+        self._jettison_event = next((i for i, event in enumerate(mission.events)
+                                     if fairing in event.jettison), None)
+        self._jettison_phase = next((p for p, phase in enumerate(mission.phases)
+                                     if fairing in phase.jettison), None)
+        self._insertion_names = insertion_residuals_names(self.target)
 
     def restarted(self, x_initial: np.ndarray) -> TrajectoryNLP:
         """The same NLP started from ``x_initial`` (physical units, all variables): step
@@ -158,27 +167,25 @@ class TrajectoryNLP:
         """Fly every row of ``xs`` (physical units, all variables)."""
         batch = self._run(xs)
         earth = self.info.mission.environment.earth
+        names = self.info.phase_names
+        jettison_event, jettison_phase = self._jettison_event, self._jettison_phase
         out = []
-        fairing = self.placards.fairing
-        mission = self.info.mission
-        jettison_phase = next(
-            (p for p, ph in enumerate(mission.phases) if fairing in ph.jettison), None
-        )
-        jettison_event = next(
-            (i for i, event in enumerate(mission.events) if fairing in event.jettison), None)
         for k in range(xs.shape[0]):
             status = batch.status(k)
-            phases = batch.phases(k, self.info.phase_names)
+            # The phase records (a tuple of every phase) only where they are read: a
+            # phase-jettisoned fairing's heating, a failed flight's margin surrogate.
+            phases = (batch.phases(k, names)
+                      if not status.cut_off or (jettison_event is None
+                                                and jettison_phase is not None) else ())
             placards = batch.placards(k)
             y = batch.state[k]
             t_end = float(batch.time_s[k])
             finite = bool(np.all(np.isfinite(y)))
             conditions = orbit_conditions(y[:3], y[3:6], t_end, earth) if finite else {}
             residuals = insertion_residuals(conditions, self.target) if finite else []
-            events = batch.event_records(k, self.info.event_names)
             fairing_heat = math.nan
             if jettison_event is not None:
-                fairing_heat = events[jettison_event].heating_W_m2
+                fairing_heat = float(batch.events[k, jettison_event, EV_HEATING])
             elif jettison_phase is not None and ended_in_flight(phases[jettison_phase]):
                 fairing_heat = phases[jettison_phase].heating_at_start_W_m2
             residuals += placard_residuals(placards.max_dynamic_pressure_Pa,
@@ -256,21 +263,34 @@ class TrajectoryNLP:
 
     def scaled_values(self, evaluation: Evaluation, margin_scale_kg: float):
         """Objective (minimised), equality and inequality vectors, all O(1)."""
+        implied = self.implied
         eq = [r.scaled() for r in evaluation.residuals
-              if r.kind == "eq" and r.name not in self.implied]
+              if r.kind == "eq" and r.name not in implied]
         ineq = [r.scaled() for r in evaluation.residuals
-                if r.kind == "ineq" and r.name not in self.implied]
-        n_eq = len([name for name in insertion_residuals_names(self.target)
-                    if name not in self.implied]) + (self.reserve_kg is not None)
+                if r.kind == "ineq" and r.name not in implied]
+        n_eq = (sum(name not in implied for name in self._insertion_names)
+                + (self.reserve_kg is not None))
         if len(eq) != n_eq:  # non-finite end state: push hard but finitely
             eq = [SCALED_CLIP] * n_eq
-        eq = soft_clip(np.nan_to_num(np.array(eq, dtype=float), nan=SCALED_CLIP,
-                                     posinf=1e12, neginf=-1e12))
-        ineq = soft_clip(np.nan_to_num(np.array(ineq, dtype=float), nan=-SCALED_CLIP,
-                                       posinf=1e12, neginf=-1e12))
+        eq = soft_clip(np.array([finite_or(v, SCALED_CLIP) for v in eq], dtype=float))
+        ineq = soft_clip(np.array([finite_or(v, -SCALED_CLIP) for v in ineq], dtype=float))
         if self.reserve_kg is not None:
             return -evaluation.payload_kg / margin_scale_kg, eq, ineq
         return -evaluation.margin_kg / margin_scale_kg, eq, ineq
+
+
+NONFINITE_SCALED = 1e12  # what an infinite scaled residual becomes (signed) before the clip
+
+
+def finite_or(value: float, nan: float) -> float:
+    """``value`` made finite as ``np.nan_to_num`` would (``nan`` for NaN, +-1e12 for an
+    infinity), on a Python float: the NLP's few residuals are cheaper so than as an
+    array (~20 us a call)."""
+    if math.isfinite(value):
+        return value
+    if math.isnan(value):
+        return nan
+    return NONFINITE_SCALED if value > 0.0 else -NONFINITE_SCALED
 
 
 RESERVE_RESIDUAL = "propellant_margin_kg"  # the equality of objective payload
