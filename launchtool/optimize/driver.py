@@ -197,19 +197,36 @@ RESTORE_ABOVE = 1.0  # tolerances: a start missing the target by more is restore
 RESTORE_EVALUATIONS = 60  # Jacobians of the restoration's least squares, at most
 
 
+class _RestoredError(Exception):
+    """Raised from the restoration's residuals at a point within ``within`` of every
+    condition it restores: the least squares stops there."""
+
+    def __init__(self, z: np.ndarray):
+        super().__init__("restored")
+        self.z = z
+
+
 def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
-                        iterate: Callable[[np.ndarray], None] | None = None) -> np.ndarray:
+                        iterate: Callable[[np.ndarray], None] | None = None,
+                        within: float | None = None) -> np.ndarray:
     """A point near ``z0`` that meets the target and placards, or comes closest: bounded
     least squares (trust-region reflective) on the scaled equality residuals and the
     violated part of the inequalities, the margin ignored. SLSQP started far off trades
     margin against violation in its merit function and can stall; this first walks onto
     (or toward) the constraint surface. ``iterate`` is told each point the least squares
-    accepts (what an interrupted restoration keeps)."""
+    accepts (what an interrupted restoration keeps). ``within`` (tolerances): stop at the
+    first point that misses no condition by more, for SLSQP to converge from (None: the
+    least squares runs to its own end, which near a root spends its last flights on
+    rejected steps that cannot lower a cost of ~1e-20)."""
     from scipy.optimize import least_squares
 
     def violations(z: np.ndarray, placards: bool) -> np.ndarray:
         _, eq, ineq = cache.at(z)
-        return np.concatenate([eq, np.minimum(ineq, 0.0) * placards])
+        missed = np.concatenate([eq, np.minimum(ineq, 0.0) * placards])
+        if within is not None and np.all(np.abs(missed) <= within) and (
+                placards or np.all(np.asarray(ineq) >= -within)):
+            raise _RestoredError(z.copy())
+        return missed
 
     def jacobian(z: np.ndarray, placards: bool) -> np.ndarray:
         _, jac_eq, jac_ineq = cache.gradients(z)
@@ -223,9 +240,12 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
     # whose gradients pull away from the ascent that meets the target.
     z = z0
     for placards in ((False, True) if len(cache.at(z0)[1]) else (True,)):
-        z = least_squares(violations, z, jac=jacobian, bounds=(bounds.lb, bounds.ub),
-                          method="trf", x_scale="jac", max_nfev=RESTORE_EVALUATIONS,
-                          args=(placards,)).x
+        try:
+            z = least_squares(violations, z, jac=jacobian, bounds=(bounds.lb, bounds.ub),
+                              method="trf", x_scale="jac", max_nfev=RESTORE_EVALUATIONS,
+                              args=(placards,)).x
+        except _RestoredError as restored:
+            return restored.z
     return z
 
 
@@ -244,10 +264,12 @@ def closest_to_feasible(nlp: TrajectoryNLP, settings: OptimizerSettings, x: np.n
 
 def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
                   progress: ProgressCallback | None = None,
-                  restore: bool = False) -> OptimizationResult:
+                  restore: bool = False, restore_within: float | None = None
+                  ) -> OptimizationResult:
     """One local optimisation from the NLP's start: maximise the propellant margin subject
     to the target and placards. With ``restore``, a start that misses the target by more
-    than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``)."""
+    than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``, to
+    within ``restore_within`` tolerances when given)."""
     start = time.perf_counter()
     cache = _Cache(nlp, settings)
     free = nlp.free
@@ -264,7 +286,7 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
 
     try:
         if restore and worst_violation(initial) > RESTORE_ABOVE:
-            z0 = restore_feasibility(cache, z0, bounds, keep)
+            z0 = restore_feasibility(cache, z0, bounds, keep, restore_within)
             keep(z0)
         n_eq = len(cache.values[1])
         n_ineq = len(cache.values[2])

@@ -91,6 +91,9 @@ def upper_stage_nlp_from(problem: Problem, info: ProblemInfo, start: UpperStageS
 
 CONTINUATION_FIRST_STEP = 0.25  # of the way from the known start to the sample's
 CONTINUATION_SOLVES = 8  # local solves of one continuation, at most
+# Tolerances: a continuation's restoration stops once every condition is met this closely;
+# SLSQP converges from there (the least squares' own end costs ~15 flights more a solve).
+RESTORED_WITHIN = 1e-2
 #: The residual name of every placard (simulation.targets.placard_residuals).
 PLACARD_NAMES = frozenset({"max_dynamic_pressure_Pa", "max_q_alpha_Pa_rad",
                            "fairing_heating_W_m2"})
@@ -139,13 +142,15 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     as such (``placards_held`` False), not as unconverged. None: not even that converged."""
     x = np.asarray(x_known, dtype=float)
     fraction, step, last, iterations = 0.0, CONTINUATION_FIRST_STEP, None, 0
+    solved = [(0.0, x)]  # (fraction, optimum) of the known start and every converged solve
     for _ in range(CONTINUATION_SOLVES):
         trial = min(1.0, fraction + step)
-        result = _solve_from(problem, info, known.toward(target, trial), phase, x, settings,
-                             counters)
+        result = _solve_from(problem, info, known.toward(target, trial), phase,
+                             predicted(solved, trial, x), settings, counters)
         iterations += result.iterations
         if feasible(result):
             fraction, x, last = trial, result.x, result
+            solved.append((fraction, x))
             if fraction >= 1.0:
                 return Replan(result, 1.0, iterations)
             step = min(2.0 * step, 1.0 - fraction)
@@ -162,16 +167,31 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     return None if last is None else Replan(last, fraction, iterations)
 
 
+def predicted(solved: list[tuple[float, np.ndarray]], fraction: float, x: np.ndarray
+              ) -> np.ndarray:
+    """Where a continuation's solve at ``fraction`` starts: the optimum extrapolated along
+    the secant of the last two converged points of the path (the known start's optimum
+    among them), else ``x``, the last optimum. The path of optima is smooth in the
+    hand-over; the known start's optimum is the plan vehicle's, not quite the sample's,
+    so the first secant is rougher than the later ones (the solves converge from either:
+    this saves a few per cent of their flights)."""
+    if len(solved) < 2:
+        return x
+    (f_a, x_a), (f_b, x_b) = solved[-2:]
+    return x_b + (x_b - x_a) * ((fraction - f_b) / (f_b - f_a))
+
+
 def _solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, phase: int,
                 x: np.ndarray, settings: OptimizerSettings, counters: Counters,
                 without: frozenset[str] = frozenset()) -> OptimizationResult:
-    """One local solve of the upper stage from ``start``, its variables started at ``x``,
-    with the constraints named in ``without`` left out of the NLP (reports still see
-    them)."""
+    """One local solve of the upper stage from ``start``, its variables started at ``x``
+    (held within their bounds), with the constraints named in ``without`` left out of the
+    NLP (reports still see them)."""
     nlp, bindings = upper_stage_nlp_from(problem, info, start, phase, {}, counters)
-    nlp = nlp.restarted(np.asarray(x, dtype=float)) if len(x) == len(bindings) else nlp
+    if len(x) == len(bindings):
+        nlp = nlp.restarted(np.clip(np.asarray(x, dtype=float), nlp.lower, nlp.upper))
     nlp.implied |= set(without)
-    return solve_locally(nlp, settings, restore=True)
+    return solve_locally(nlp, settings, restore=True, restore_within=RESTORED_WITHIN)
 
 
 def with_guided_upper_stage(loaded: LoadedMission) -> LoadedMission:

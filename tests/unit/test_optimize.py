@@ -217,3 +217,79 @@ def test_gto_upper_stage_steering_meets_orbital_elements(tmp_path: Path) -> None
     assert len(equalities) == 4
     for residual in equalities:
         assert abs(residual.error) <= residual.tolerance, residual.name
+
+
+def test_gradient_reuses_the_point_just_flown(vacuum_nlp: TrajectoryNLP) -> None:
+    """Derivatives asked for at the point just evaluated fly the n perturbations only, and
+    equal, bit for bit, those of a batch that flies the point too."""
+    from launchtool.config.mission import OptimizerSettings
+    from launchtool.optimize.driver import _Cache
+
+    settings = OptimizerSettings()
+    z = vacuum_nlp.x_initial[vacuum_nlp.free] / vacuum_nlp.scale[vacuum_nlp.free]
+    fresh = _Cache(vacuum_nlp, settings)
+    before = vacuum_nlp.counters.trajectories
+    expected = fresh.gradients(z)
+    assert vacuum_nlp.counters.trajectories - before == len(z) + 1
+    warm = _Cache(vacuum_nlp, settings)
+    values = warm.at(z)
+    before = vacuum_nlp.counters.trajectories
+    grads = warm.gradients(z)
+    assert vacuum_nlp.counters.trajectories - before == len(z)
+    for got, want in zip(grads, expected, strict=True):
+        assert np.array_equal(got, want)
+    assert warm.at(z) is values  # the point's values kept, not flown again
+
+
+def test_finite_or_is_nan_to_num_on_a_float() -> None:
+    from launchtool.optimize.nlp import finite_or
+
+    values = [0.5, -3.0, np.nan, np.inf, -np.inf, 1e300]
+    want = np.nan_to_num(np.array(values), nan=-7.0, posinf=1e12, neginf=-1e12)
+    assert np.array_equal([finite_or(v, -7.0) for v in values], want)
+
+
+def test_continuation_starts_on_the_secant_of_its_path() -> None:
+    from launchtool.optimize.upper_stage import predicted
+
+    x0, x1 = np.array([1.0, 2.0]), np.array([2.0, 1.0])
+    assert np.array_equal(predicted([(0.0, x0)], 0.25, x0), x0)  # one point: itself
+    # From 0.25 and 0.75 to 1.0: half a step on along the same line.
+    assert np.allclose(predicted([(0.0, x0), (0.25, x0), (0.75, x1)][1:], 1.0, x1),
+                       [2.5, 0.5])
+
+
+class _Linear:
+    """A stand-in for the NLP's cache: equalities A z - b, no inequalities, flights
+    counted."""
+
+    def __init__(self) -> None:
+        self.a = np.array([[2.0, 1.0], [1.0, 3.0]])
+        self.b = np.array([1.0, 2.0])
+        self.flights = 0
+
+    def at(self, z: np.ndarray):
+        self.flights += 1
+        return 0.0, 50.0 * np.tanh((self.a @ z - self.b) / 50.0), np.zeros(0)
+
+    def gradients(self, z: np.ndarray):
+        self.flights += len(z)
+        slope = 1.0 / np.cosh((self.a @ z - self.b) / 50.0) ** 2
+        return np.zeros(len(z)), slope[:, None] * self.a, np.zeros((0, len(z)))
+
+
+def test_restoration_stops_within_the_tolerance_asked() -> None:
+    """The least squares run to its end lands on the root; told ``within``, it stops at
+    the first point that misses each condition by no more, after fewer flights."""
+    from scipy.optimize import Bounds
+
+    from launchtool.optimize.driver import restore_feasibility
+
+    bounds = Bounds(np.full(2, -100.0), np.full(2, 100.0))
+    root = np.linalg.solve(_Linear().a, _Linear().b)
+    full, early = _Linear(), _Linear()
+    z_full = restore_feasibility(full, np.array([40.0, -30.0]), bounds)
+    z_early = restore_feasibility(early, np.array([40.0, -30.0]), bounds, within=0.1)
+    assert np.allclose(z_full, root, atol=1e-9)
+    assert np.max(np.abs(early.a @ z_early - early.b)) <= 0.1
+    assert early.flights < full.flights
