@@ -113,3 +113,26 @@ def test_a_success_rule_may_require_a_procedure_column() -> None:
              "held": np.array([1.0, 0.0, 1.0])}
     assert SuccessRule("x", True).holds(table).tolist() == [True, True, False]
     assert SuccessRule("x", True, "held").holds(table).tolist() == [True, False, False]
+
+
+def test_an_impacting_plan_value_start_goes_to_the_continuation_first(retarget, monkeypatch
+                                                                       ) -> None:
+    """Sample 0's plan-value start impacts: the warm-started solve (which fails from
+    there) is never flown, the continuation alone re-plans it. Sample 1's start cuts off
+    and the warm start converges: one solve, no continuation."""
+    import launchtool.dispersions.procedures as procedures
+    from launchtool.simulation.results import Status
+
+    procedure, draws = retarget
+    warm, continued = [], []
+    solve, replan = procedures.solve_locally, procedures.replan_by_continuation
+    monkeypatch.setattr(procedures, "solve_locally",
+                        lambda *a, **k: warm.append(1) or solve(*a, **k))
+    monkeypatch.setattr(procedures, "replan_by_continuation",
+                        lambda *a, **k: continued.append(1) or replan(*a, **k))
+    result = procedure.fly(_values(draws, 0), 0).result
+    assert result.status == Status.INSERTED and result.placards_held is True
+    assert (warm, continued) == ([], [1])
+    result = procedure.fly(_values(draws, 1), 1).result
+    assert result.status == Status.INSERTED and result.placards_held is True
+    assert (warm, continued) == ([1], [1])
