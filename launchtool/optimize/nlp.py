@@ -23,7 +23,6 @@ from launchtool.optimize.variables import CaseBuilder, VariableBinding
 from launchtool.simulation.batch import BatchResult, propagate_cases
 from launchtool.simulation.orbit import orbit_conditions
 from launchtool.simulation.problem import Problem, ProblemInfo, phase_configuration
-from launchtool.simulation.propagator import EV_HEATING
 from launchtool.simulation.results import PhaseRecord, Status
 from launchtool.simulation.run import Handover, start_of
 from launchtool.simulation.targets import (
@@ -185,7 +184,8 @@ class TrajectoryNLP:
             residuals = insertion_residuals(conditions, self.target) if finite else []
             fairing_heat = math.nan
             if jettison_event is not None:
-                fairing_heat = float(batch.events[k, jettison_event, EV_HEATING])
+                fairing_heat = batch.event_records(k, self.info.event_names)[
+                    jettison_event].heating_W_m2
             elif jettison_phase is not None and ended_in_flight(phases[jettison_phase]):
                 fairing_heat = phases[jettison_phase].heating_at_start_W_m2
             residuals += placard_residuals(placards.max_dynamic_pressure_Pa,
