@@ -6,13 +6,18 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
 import launchtool.interruption as interruption
 from launchtool.config.mission import OptimizerSettings
 from launchtool.optimize.nlp import Evaluation, TrajectoryNLP
+
+if TYPE_CHECKING:
+    # scipy.optimize is imported by the solves that run it: a dispersion worker whose
+    # procedure may re-plan imports this module, and most never solve (~0.2-0.3 s a process).
+    from scipy.optimize import Bounds
 
 
 @dataclass
@@ -253,6 +258,8 @@ def closest_to_feasible(nlp: TrajectoryNLP, settings: OptimizerSettings, x: np.n
                         ) -> tuple[np.ndarray, Evaluation]:
     """Where :func:`restore_feasibility` goes from ``x`` (physical units, all variables): a
     point that meets the target and placards, or the closest it comes, with its flight."""
+    from scipy.optimize import Bounds
+
     cache = _Cache(nlp, settings)
     free = nlp.free
     bounds = Bounds(nlp.lower[free] / nlp.scale[free], nlp.upper[free] / nlp.scale[free])
@@ -270,6 +277,8 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
     to the target and placards. With ``restore``, a start that misses the target by more
     than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``, to
     within ``restore_within`` tolerances when given)."""
+    from scipy.optimize import Bounds, NonlinearConstraint, minimize
+
     start = time.perf_counter()
     cache = _Cache(nlp, settings)
     free = nlp.free

@@ -108,6 +108,19 @@ def test_time_major_copy_reads_back_every_block(tmp_path: Path, monkeypatch) -> 
         short.finish()
 
 
+def test_a_sample_worker_imports_no_solver_and_no_statistics() -> None:
+    """What a dispersion worker imports to fly its procedures (the worker and every
+    procedure class) leaves out scipy.optimize and scipy.stats: a re-plan imports the solver
+    when it solves, the statistics are the parent's; each costs a worker's start-up."""
+    script = ("import sys, launchtool.dispersions.worker, launchtool.dispersions.procedures\n"
+              "print(sorted(m for m in sys.modules if m.startswith(('scipy.optimize',"
+              " 'scipy.stats'))))")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            cwd=REPO, timeout=600)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]"
+
+
 # -- the sample mission -----------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def sample_run(tmp_path_factory: pytest.TempPathFactory):
