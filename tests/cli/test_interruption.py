@@ -134,9 +134,12 @@ def _nlp(mission: Path) -> TrajectoryNLP:
 
 
 def _record_iterates(monkeypatch: pytest.MonkeyPatch) -> list[np.ndarray]:
-    """The iterates scipy's minimize reports to the driver's callback, in order (scaled)."""
+    """The iterates scipy's minimize reports to the driver's callback, in order (scaled).
+    (The driver imports minimize from scipy.optimize in each solve: patched there.)"""
+    import scipy.optimize
+
     reported: list[np.ndarray] = []
-    solve = driver.minimize
+    solve = scipy.optimize.minimize
 
     def recording(*args: object, callback: object, **kwargs: object) -> object:
         def spy(z: np.ndarray, *rest: object) -> object:
@@ -145,7 +148,7 @@ def _record_iterates(monkeypatch: pytest.MonkeyPatch) -> list[np.ndarray]:
 
         return solve(*args, callback=spy, **kwargs)
 
-    monkeypatch.setattr(driver, "minimize", recording)
+    monkeypatch.setattr(scipy.optimize, "minimize", recording)
     return reported
 
 
