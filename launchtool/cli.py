@@ -124,6 +124,7 @@ app = typer.Typer(
 MissionArg = Annotated[Path, typer.Argument(metavar="MISSION.yaml", help="Mission YAML file",
                                             show_default=False)]
 FolderOption = Annotated[Path | None, typer.Option(metavar="DIR", help="Output folder")]
+ResumeOption = Annotated[bool, typer.Option("--resume", help="Finish an interrupted run")]
 ForceOption = Annotated[bool, typer.Option(
     "--force", help="Replace existing files that are not recognisably launchtool outputs "
     "(never an input, a link, a folder or a device)")]
@@ -485,8 +486,7 @@ def dispersions(
         "--histories", help="Keep every sample's decimated history in dispersions.h5")
     ] = False,
     out: FolderOption = None,
-    resume: Annotated[bool, typer.Option("--resume",
-                                         help="Finish an interrupted run")] = False,
+    resume: ResumeOption = False,
     only: Annotated[int | None, typer.Option(
         metavar="I", min=0, help="Fly sample I alone and write its history")] = None,
     force: ForceOption = False,
@@ -580,8 +580,7 @@ def availability(
         metavar="ADDRESS|local:N", help="Design on a Dask cluster: a scheduler's address "
         "(tcp://host:8786), or local:N for N local workers")] = None,
     out: FolderOption = None,
-    resume: Annotated[bool, typer.Option("--resume",
-                                         help="Finish an interrupted run")] = False,
+    resume: ResumeOption = False,
     force: ForceOption = False,
 ) -> None:
     """Launch availability by month: the day's design in each of a month's measured winds."""
@@ -644,8 +643,7 @@ def performance(
         metavar="ADDRESS|local:N", help="Solve on a Dask cluster: a scheduler's address "
         "(tcp://host:8786), or local:N for N local workers")] = None,
     out: FolderOption = None,
-    resume: Annotated[bool, typer.Option("--resume",
-                                         help="Finish an interrupted run")] = False,
+    resume: ResumeOption = False,
     force: ForceOption = False,
 ) -> None:
     """Payload against orbit altitude and inclination, the reserve held at insertion."""
