@@ -17,7 +17,7 @@ run: $(STAMP)
 	@echo "Read the report: out/heavy_185km/optimize/report.md"
 
 # The suite runs in TEST_WORKERS processes (pytest-xdist), a test file per worker at a
-# time; each worker compiles into its own numba cache (tests/conftest.py).
+# time; the workers and the commands they start share one numba cache (tests/conftest.py).
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile

@@ -11,6 +11,8 @@ from numba.core.cpu import CPUContext
 from numba.core.registry import CPUDispatcher
 from numba.core.runtime import nrt
 
+from launchtool import numba_cache  # noqa: F401  (numba's cache, safe for writers at once)
+
 # Numba's array library, loaded with the rest of its implementations when the compiler's
 # context is first refreshed, imports scipy.linalg only to see whether BLAS is there for
 # np.convolve and np.correlate (which this package does not compile): 0.15 s. Loaded with

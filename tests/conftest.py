@@ -18,15 +18,6 @@ from typing import IO
 import numpy as np
 import pytest
 
-if os.environ.get("PYTEST_XDIST_WORKER"):
-    # Parallel test workers (make test) compile into caches of their own: two processes
-    # writing one numba cache index at once can pair a function with another's code.
-    # launchtool sets NUMBA_CACHE_DIR on import and numba reads it on its own import,
-    # which comes later.
-    import launchtool  # noqa: F401
-
-    os.environ["NUMBA_CACHE_DIR"] += "-" + os.environ["PYTEST_XDIST_WORKER"]
-
 REPO = Path(__file__).resolve().parents[1]
 MISSIONS = REPO / "missions"
 WINDS = REPO / "winds"
@@ -54,7 +45,9 @@ def compile_core() -> None:
 
 def pytest_sessionstart(session: pytest.Session) -> None:
     """A parallel test worker (make test) compiles the core before its first test, in its
-    own process: the commands its tests start then load it from its cache, and the check of
+    own process: the commands its tests start then load it from the cache, which the
+    workers share (numba's cache is safe for writers at once: launchtool/numba_cache.py,
+    so what one worker or its commands compile the other loads), and the check of
     the compiled machine code (tests/validation/test_compiled_hot_path.py) reads it here,
     instead of compiling the core again in a process of its own, as it must when this
     process loaded the core from a cache that a command wrote (the cold cache of CI)."""
