@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import os
 from collections.abc import Iterator
 
 from numba.core.caching import IndexDataCacheFile
@@ -29,8 +30,9 @@ except ImportError:  # not POSIX: the index update is not locked (an entry may b
 
 
 @contextlib.contextmanager
-def _exclusive(lock_path: str) -> Iterator[None]:
-    """Hold an exclusive advisory lock on ``lock_path`` (created if need be)."""
+def exclusive(lock_path: str | os.PathLike[str]) -> Iterator[None]:
+    """Hold an exclusive advisory lock on the file ``lock_path`` (created if need be) while
+    the block runs: another process's block under the same file waits for it."""
     if fcntl is None:
         yield
         return
@@ -52,7 +54,7 @@ def data_file_name(cache_file: IndexDataCacheFile, key: object) -> str:
 def _save(cache_file: IndexDataCacheFile, key: object, data: object) -> None:
     data_name = data_file_name(cache_file, key)
     cache_file._save_data(data_name, data)  # whole (written aside, renamed) before it is named
-    with _exclusive(cache_file._index_path + ".lock"):
+    with exclusive(cache_file._index_path + ".lock"):
         overloads = cache_file._load_index()  # another writer's entries of this moment
         overloads[key] = data_name
         cache_file._save_index(overloads)

@@ -32,27 +32,51 @@ def mission_copy(tmp_path: Path) -> Path:
     return tmp_path / "missions"
 
 
-def compile_core() -> None:
-    """Compile the numerical core of the point-mass models and of the 6DOF in this process
-    (or load it from numba's cache)."""
-    from launchtool.simulation.run import attitude_command_history, fly, prepare
+def _compile_point_mass() -> None:
+    """The point-mass models' recorded flight (3DOF and enhanced are one specialisation)."""
+    from launchtool.simulation.run import fly, prepare
 
-    mission = MISSIONS / "heavy_185km.yaml"
-    enhanced = fly(*prepare(mission, model="enhanced")[:2], model="enhanced")
-    command = attitude_command_history(enhanced)
-    fly(*prepare(mission, model="6dof", command=command)[:2], record=False, model="6dof")
+    fly(*prepare(MISSIONS / "heavy_185km.yaml", model="enhanced")[:2], model="enhanced")
+
+
+def _compile_6dof() -> None:
+    """The 6DOF's flight, commanded by a linear pitch-over: the code compiled is the same for
+    any command table, and this one needs no point-mass flight first."""
+    from launchtool.simulation.run import fly, prepare
+
+    command = (np.array([0.0, 150.0]), np.radians([90.0, 40.0]), np.zeros(2))
+    fly(*prepare(MISSIONS / "heavy_185km.yaml", model="6dof", command=command)[:2],
+        record=False, model="6dof")
+
+
+CORE_PIECES = {"point_mass": _compile_point_mass, "6dof": _compile_6dof}
+
+
+def compile_core(first: str = "point_mass") -> None:
+    """Compile the numerical core of the point-mass models and of the 6DOF in this process,
+    or load it from numba's cache, ``first`` of the two pieces first.
+
+    Each piece is compiled under a lock of its own beside the cache: of two test workers
+    that start with different pieces, each compiles its own while the other does the other
+    one, then waits for the other's and loads it, instead of both compiling both."""
+    from launchtool.numba_cache import exclusive
+
+    cache = Path(os.environ["NUMBA_CACHE_DIR"])  # set by launchtool's import, above
+    cache.mkdir(parents=True, exist_ok=True)
+    for piece in sorted(CORE_PIECES, key=lambda name: name != first):
+        with exclusive(cache / f"suite-core-{piece}.lock"):
+            CORE_PIECES[piece]()
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
     """A parallel test worker (make test) compiles the core before its first test, in its
     own process: the commands its tests start then load it from the cache, which the
     workers share (numba's cache is safe for writers at once: launchtool/numba_cache.py,
-    so what one worker or its commands compile the other loads), and the check of
-    the compiled machine code (tests/validation/test_compiled_hot_path.py) reads it here,
-    instead of compiling the core again in a process of its own, as it must when this
-    process loaded the core from a cache that a command wrote (the cold cache of CI)."""
-    if os.environ.get("PYTEST_XDIST_WORKER"):
-        compile_core()
+    so what one worker or its commands compile the other loads). Odd workers start with
+    the 6DOF, even ones with the point-mass models (:func:`compile_core`)."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker:
+        compile_core(first="6dof" if int(worker.removeprefix("gw")) % 2 else "point_mass")
 
 
 @pytest.fixture(scope="session")

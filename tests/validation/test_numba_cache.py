@@ -11,6 +11,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
 from numba.core.caching import IndexDataCacheFile
 
 from launchtool import numerics  # noqa: F401  (installs the cache's writer)
@@ -32,6 +33,7 @@ def _write_keys(folder: str, writer: int, start: multiprocessing.synchronize.Bar
         cache_file.save(("signature", writer, number), ("code of", writer, number))
 
 
+@pytest.mark.slow  # four processes start
 def test_writers_at_once_keep_every_entry_with_its_own_data(tmp_path: Path) -> None:
     """Four processes save 60 keys each into one index at the same moment: numba's own
     writer numbers the data files from the index it read, so writers reuse each other's
@@ -61,6 +63,7 @@ COMPILED = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # three processes start and two compile
 def test_two_processes_compiling_one_function_share_its_cache(tmp_path: Path) -> None:
     """Two processes compile two signatures of one cached function into one cache at the
     same time; a third loads both from it, each with its own code."""
