@@ -19,7 +19,9 @@ import json
 import multiprocessing
 import os
 import shutil
+import sys
 import tempfile
+import threading
 import zipfile
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -33,6 +35,7 @@ import launchtool.interruption as interruption
 from launchtool.config.loading import InputFiles
 from launchtool.dispersions.worker import (
     ChunkFlyer,
+    fly_inherited_chunk,
     fly_pool_chunk,
     payload_of,
     pool_ready,
@@ -60,37 +63,59 @@ class SerialExecutor:
 
 
 class ProcessExecutor:
-    """``workers`` spawned processes, each with a copy of the flyer and one numba thread
-    (the processes are the parallelism). They share this machine's numba cache, which must
-    be warm before: the caller flies one sample first, so no worker compiles (they only
-    read it: no compile races).
+    """``workers`` processes, each with a copy of the flyer and one numba thread (the
+    processes are the parallelism). They share this machine's numba cache, which must be
+    warm before: the caller flies one sample first, so no worker compiles (they only read
+    it: no compile races).
 
-    With ``warm_up`` (a flyer of the same compiled types as the job's, such as the planning
-    mission's) the processes start at once and warm it, while the caller makes the plan
-    and prepares the job; the job's flyer reaches them with their first chunk (a pickle
-    in a temporary file, read once per process). :meth:`close` ends a pool that never
-    ran.
+    On Linux, when this process runs no other thread yet (:func:`fork_is_safe`), the
+    processes are forked from it: each starts with this process's imports, its loaded
+    compiled core and the flyer it was started with, none of it imported, loaded or
+    unpickled again. Elsewhere, or once a thread runs (a progress bar, a threaded batch),
+    they are spawned: fresh interpreters that import launchtool and unpickle the flyer.
 
-    Until the first chunk comes back from the pool (its processes still importing and
-    warming: with ``--steering`` no plan hides that), this process, warm from preparing
-    the job, flies chunks itself, the last ones first; the pool is given QUEUED_PER_WORKER
-    chunks a process until then, the rest once it flies. A chunk's table is the same
-    whoever flies it."""
+    Started with the job's ``flyer`` (warm in this process: the undispersed sample flown),
+    the processes fly it from the start. Started with a ``warm_up`` instead (a flyer of the
+    same compiled types as the job's, such as the planning mission's), they start at once
+    and warm it while the caller makes the plan and prepares the job; the job's flyer then
+    reaches them with their first chunk (a pickle in a temporary file, read once per
+    process). :meth:`close` ends a pool that never ran.
+
+    Until the first chunk comes back from the pool (spawned processes still importing and
+    warming), this process, warm from preparing the job, flies chunks itself, the last ones
+    first; the pool is given QUEUED_PER_WORKER chunks a process until then, the rest once
+    it flies. A chunk's table is the same whoever flies it."""
 
     QUEUED_PER_WORKER = 2
 
-    def __init__(self, workers: int, warm_up: ChunkFlyer | None = None):
+    def __init__(self, workers: int, warm_up: ChunkFlyer | None = None,
+                 flyer: ChunkFlyer | None = None):
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
-        if warm_up is not None:
-            self._pool = self._spawn(payload_of(warm_up))
+        self._flyer: ChunkFlyer | None = None  # what the pool's processes hold already
+        if flyer is not None:
+            self._pool = self._start(flyer, warm=False)
+            self._flyer = flyer
+        elif warm_up is not None:
+            self._pool = self._start(warm_up, warm=True)
 
-    def _spawn(self, warm_up: tuple[bytes, str] | None) -> ProcessPoolExecutor:
-        """The pool, its processes started (one no-op task each)."""
+    def _start(self, flyer: ChunkFlyer | None, warm: bool) -> ProcessPoolExecutor:
+        """The pool, its processes started (one no-op task each), holding ``flyer``
+        (``warm``: to warm in each process; else warm in this one, which a forked process
+        inherits)."""
+        if flyer is not None and fork_is_safe():
+            sys.stdout.flush()  # nothing buffered is written twice (a child flushes at exit)
+            sys.stderr.flush()
+            context = multiprocessing.get_context("fork")
+            initargs: tuple = (None, None, flyer, warm)  # inherited, never pickled
+        else:
+            context = multiprocessing.get_context("spawn")
+            initargs = (*payload_of(flyer), None, True) if flyer is not None else (
+                None, None, None, False)
         with _one_numba_thread():
-            pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context(
-                "spawn"), initializer=start_pool_worker, initargs=warm_up or (None, None))
-            for _ in range(self.workers):
+            pool = ProcessPoolExecutor(self.workers, mp_context=context,
+                                       initializer=start_pool_worker, initargs=initargs)
+            for _ in range(self.workers):  # forks every process at once, before any thread
                 pool.submit(pool_ready)
         return pool
 
@@ -102,22 +127,29 @@ class ProcessExecutor:
 
     def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
             ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
-        pool = self._pool or self._spawn(None)
+        pool = self._pool or self._start(None, warm=False)
         self._pool = None
-        payload, digest = payload_of(flyer)
-        handle, payload_path = tempfile.mkstemp(prefix="launchtool-flyer-", suffix=".pickle")
         queue = deque(chunks.items())
         pending: dict[Future, int] = {}
+        payload_path: str | None = None
+        if flyer is self._flyer:  # the processes hold it: a chunk is its indices alone
+            task: Callable[..., dict[str, np.ndarray]] = fly_inherited_chunk
+            arguments: tuple = ()
+        else:
+            payload, digest = payload_of(flyer)
+            handle, payload_path = tempfile.mkstemp(prefix="launchtool-flyer-",
+                                                    suffix=".pickle")
+            with os.fdopen(handle, "wb") as file:
+                file.write(payload)
+            task, arguments = fly_pool_chunk, (payload_path, digest)
 
         def submit(queued: int) -> None:
             with _one_numba_thread():  # a process the pool still starts reads it
                 while queue and len(pending) < queued:
                     k, indices = queue.popleft()
-                    pending[pool.submit(fly_pool_chunk, payload_path, digest, indices)] = k
+                    pending[pool.submit(task, *arguments, indices)] = k
 
         try:
-            with os.fdopen(handle, "wb") as file:
-                file.write(payload)
             submit(self.QUEUED_PER_WORKER * self.workers)
             while queue and not any(future.done() for future in pending):
                 # The pool still starts: this process flies the last chunk meanwhile.
@@ -131,7 +163,23 @@ class ProcessExecutor:
         finally:
             # Interrupted or failed: drop the queued chunks instead of flying them all.
             pool.shutdown(wait=True, cancel_futures=True)
-            os.unlink(payload_path)
+            if payload_path is not None:
+                os.unlink(payload_path)
+
+
+def fork_is_safe() -> bool:
+    """Whether a pool may fork this process now: on Linux, while no other Python thread
+    runs and numba's threading layer has not started (a forked copy of a process holds
+    none of its threads, only the locks they may hold: a child could wait on them for
+    ever). macOS and Windows spawn (fork is unsafe or absent there)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return False
+    if threading.active_count() > 1:
+        return False
+    parallel = sys.modules.get("numba.np.ufunc.parallel")
+    return not getattr(parallel, "_is_initialized", False)
 
 
 @contextlib.contextmanager
@@ -148,10 +196,11 @@ def _one_numba_thread() -> Iterator[None]:
             os.environ["NUMBA_NUM_THREADS"] = previous
 
 
-def local_executor(workers: int, warm_up: ChunkFlyer | None = None) -> Executor:
-    """Serial for one worker, processes for more (started now, warming ``warm_up``, when
-    it is given)."""
-    return SerialExecutor() if workers <= 1 else ProcessExecutor(workers, warm_up)
+def local_executor(workers: int, warm_up: ChunkFlyer | None = None,
+                   flyer: ChunkFlyer | None = None) -> Executor:
+    """Serial for one worker, processes for more (started now when ``flyer``, the job's,
+    or ``warm_up`` is given: see :class:`ProcessExecutor`)."""
+    return SerialExecutor() if workers <= 1 else ProcessExecutor(workers, warm_up, flyer)
 
 
 def check_executor(scheduler: str | None, workers: int | None) -> None:
@@ -174,14 +223,17 @@ def local_workers(workers: int | None, chunks: int) -> int:
 
 
 def executor_for(scheduler: str | None, workers: int | None, chunks: int,
-                 log: Callable[[str], None] | None = None) -> Executor:
+                 log: Callable[[str], None] | None = None,
+                 flyer: ChunkFlyer | None = None) -> Executor:
     """The Dask cluster ``scheduler`` names, else the local pool of ``workers`` processes
-    (default: every core; never more than the ``chunks`` to fly)."""
+    (default: every core; never more than the ``chunks`` to fly), started now with the
+    job's ``flyer`` when it is given (warm in this process: forked processes inherit it).
+    """
     if scheduler is not None:
         from launchtool.dispersions.cluster import DaskExecutor  # Dask's import: not flying
 
         return DaskExecutor(scheduler, log)
-    return local_executor(local_workers(workers, chunks))
+    return local_executor(local_workers(workers, chunks), flyer=flyer)
 
 
 def open_store(out_dir: Path, digest: str, resume: bool) -> ChunkStore:

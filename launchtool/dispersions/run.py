@@ -30,6 +30,7 @@ from launchtool.dispersions.executor import (
     check_executor,
     executor_for,
     fly_and_commit,
+    fork_is_safe,
     input_hash,
     local_executor,
     local_workers,
@@ -364,7 +365,7 @@ def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Pa
         done = store.done()  # once: a folder listing
         todo = {k: v for k, v in chunks.items() if k not in done}
         disk, _ = check_resources(settings, out_dir, job.flyer)
-        executor = executor or executor_for(scheduler, workers, len(todo), log)
+        executor = executor or executor_for(scheduler, workers, len(todo), log, job.flyer)
         if log is not None and todo:
             pool = 1 if scheduler is not None else local_workers(workers, len(todo))
             _log_estimate(log, sum(len(v) for v in todo.values()), job, pool, disk,
@@ -384,13 +385,21 @@ def _early_pool(inputs: DispersionInputs, settings: RunSettings, workers: int | 
     """The local pool of several processes, started now, each warming the procedure
     prepared from the planning mission (the plan changes the steering's values, not the
     compiled types) while this process makes the plan and prepares the job; None when
-    one process flies (this one)."""
+    one process flies (this one), or when no plan is to be made and the pool can fork:
+    it then forks once the job is prepared, each process holding the warm job from the
+    start (``ProcessExecutor``)."""
     procedure_class = PROCEDURES[settings.procedure]
     pool = local_workers(workers, len(split(settings.samples, procedure_class.chunk_size)))
-    if pool <= 1:
+    if pool <= 1 or (not makes_plan(inputs) and fork_is_safe()):
         return None
     procedure = procedure_class(inputs.planning, settings.model, inputs, settings.seed)
     return local_executor(pool, PlanningWarmUp(procedure))
+
+
+def makes_plan(inputs: DispersionInputs) -> bool:
+    """Whether the run optimises its plan (no --steering; the mission declares variables),
+    which takes long enough to hide a pool's start behind it."""
+    return inputs.steering_path is None and inputs.planning.mission.optimization is not None
 
 
 LONG_RUN_S = 60.0  # a run estimated longer than this says its estimate before it flies

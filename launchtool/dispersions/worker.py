@@ -22,9 +22,13 @@ folder, and numba fixes a function's cache folder when the function is defined.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import hashlib
+import multiprocessing
+import os
 import pickle
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Protocol
@@ -89,21 +93,64 @@ def one_blas_thread() -> Iterator[None]:
 # the payload that follows it down the pipe, and the parent, its write blocked, spawns the
 # next worker only then; a module this light keeps the workers starting side by side.
 _POOL_FLYER: dict[str, ChunkFlyer] = {}  # the job's flyer, once a chunk brought it
+_STARTED_WITH: list[ChunkFlyer] = []  # the flyer this process was started with, if any
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent ends
 
 
-def start_pool_worker(warm_up: bytes | None, digest: str | None) -> None:
-    """A pool process's initializer: the flyer it warms while the parent prepares the job
-    (the planning mission's, whose compiled functions are the job's), if any."""
+def start_pool_worker(warm_up: bytes | None, digest: str | None,
+                      inherited: ChunkFlyer | None, warm: bool) -> None:
+    """A pool process's initializer. Spawned: the pickled flyer ``warm_up`` (the job's, or
+    one the process warms while the parent prepares the job), unpickled and warmed.
+    Forked: the parent's flyer ``inherited`` itself, warmed here if ``warm`` (else the
+    parent warmed it before the fork: its compiled core is this process's already)."""
     # Ctrl-C reaches the whole process group: the parent alone stops the run (between
     # chunks, keeping the committed ones), without a traceback from every worker.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if warm_up is not None and digest is not None:
-        prepared(warm_up, digest)
+    end_with_parent()
+    if inherited is not None:
+        one_numba_thread_after_fork()
+        threadpool_limits(limits=1, user_api="blas")  # for good: a worker process
+        if warm:
+            inherited.warm()
+        _STARTED_WITH.append(inherited)
+    elif warm_up is not None and digest is not None:
+        _STARTED_WITH.append(prepared(warm_up, digest))
+
+
+def end_with_parent() -> None:
+    """On Linux, this process is killed when its parent ends, however it ends: a killed
+    run leaves no worker waiting for chunks (a worker holds its own end of the pool's
+    queue, so it would never see the parent go)."""
+    if not sys.platform.startswith("linux"):
+        return
+    parent = multiprocessing.parent_process()
+    ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if parent is not None and os.getppid() != parent.pid:  # it ended before the call
+        os._exit(1)
+
+
+def one_numba_thread_after_fork() -> None:
+    """One numba thread in a forked process, as NUMBA_NUM_THREADS=1 gives a spawned one:
+    numba read its thread count when the parent imported it, and starts its threading
+    layer (a threaded batch) with the count it holds then, so the count is set before."""
+    os.environ["NUMBA_NUM_THREADS"] = "1"  # what a reload of numba's settings reads
+    config = sys.modules.get("numba.core.config")
+    if config is not None:
+        config.NUMBA_NUM_THREADS = 1
+    parallel = sys.modules.get("numba.np.ufunc.parallel")
+    if parallel is not None and not parallel._is_initialized:
+        parallel.NUM_THREADS = 1
 
 
 def pool_ready() -> None:
     """A pool process's first task when the pool starts ahead of its job: it only makes
     the pool start its processes now (the initializer warms them)."""
+
+
+def fly_inherited_chunk(indices: np.ndarray) -> dict[str, np.ndarray]:
+    """A pool process's task: one chunk of the job whose flyer the process was started
+    with (forked with it, or unpickled once by its initializer)."""
+    return _STARTED_WITH[-1].fly_chunk(indices)
 
 
 def fly_pool_chunk(payload_path: str, digest: str, indices: np.ndarray

@@ -6,8 +6,9 @@ refused at once with the pid and the command line of the run that holds it (exit
 lock is an ``flock`` on a small file named by a digest of the folder's real path, kept
 outside the folder (in ``LAUNCHTOOL_LOCK_DIR``, else ``<tmp>/launchtool-locks-<uid>/``), so
 a refused or failed run leaves nothing in the folder. The system releases an ``flock``
-when its process dies, however it dies: a lock whose holder was killed is free, and the
-next run, finding the dead holder's record, takes it over and says so. A run releases the
+when its process dies, however it dies (a process forked from it, a pool's worker, drops
+its copy of the lock): a lock whose holder was killed is free, and the next run, finding
+the dead holder's record, takes it over and says so. A run releases the
 lock when it ends and clears its record.
 
 The lock is per machine: two machines writing one network folder are not kept apart.
@@ -67,6 +68,20 @@ def _holder(descriptor: int) -> dict[str, object]:
 def _describe(record: dict[str, object]) -> str:
     return (f"pid {record.get('pid', '?')} (`{record.get('command_line', '?')}`, started "
             f"{record.get('started', '?')})")
+
+
+def _forget_in_forked_child() -> None:
+    """A forked process (a local pool's worker) holds none of its parent's locks: it closes
+    its copies of their descriptors, without unlocking (an ``flock`` lasts while any copy
+    is open: a worker outliving its killed run would otherwise keep the folder locked)."""
+    for descriptor, _ in _HELD.values():
+        with contextlib.suppress(OSError):
+            os.close(descriptor)
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_in_forked_child)
 
 
 @contextlib.contextmanager
