@@ -9,6 +9,7 @@ FIFO waits there, holding its lock, until it is killed (as in test_dispersions.p
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -99,3 +100,40 @@ def test_the_lock_is_reentrant_in_a_process_and_cleared_on_release(tmp_path: Pat
         assert record["pid"] == os.getpid() and record["command"] == "optimize"
     assert lock_path(folder).read_text() == ""
     assert not folder.exists()  # the lock lives outside the folder
+
+
+# A process that holds the lock of sys.argv[1], forks a child that outlives it (as a local
+# pool's worker might), prints the child's pid and waits to be killed.
+FORKING_HOLDER = """
+import os, sys, time
+from pathlib import Path
+from launchtool.outputs.folder_lock import folder_lock
+with folder_lock(Path(sys.argv[1]), "dispersions"):
+    child = os.fork()
+    if child == 0:
+        time.sleep(60)
+        os._exit(0)
+    print(child, flush=True)
+    time.sleep(60)
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork on this system")
+def test_a_forked_child_does_not_keep_its_killed_parents_lock(tmp_path: Path) -> None:
+    """A process forked from a run (a local pool's worker) holds no copy of the run's
+    lock: once the run is killed, the folder is free although the child still lives."""
+    folder = tmp_path / "out"
+    holder = subprocess.Popen([sys.executable, "-c", FORKING_HOLDER, str(folder)], cwd=REPO,
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout is not None
+        child = int(holder.stdout.readline())
+        os.kill(holder.pid, signal.SIGKILL)
+        holder.wait(timeout=AWAIT_S)
+        os.kill(child, 0)  # the child lives on
+        with folder_lock(folder, "optimize"):
+            assert json.loads(lock_path(folder).read_text())["pid"] == os.getpid()
+    finally:
+        holder.kill()
+        with contextlib.suppress(ProcessLookupError, NameError):
+            os.kill(child, signal.SIGKILL)
