@@ -316,7 +316,7 @@ def run_availability(inputs: AvailabilityInputs, settings: AvailabilitySettings,
     chunks = split(settings.draws, CHUNK_SIZE)
     done = store.done()  # once: a folder listing
     todo = {k: v for k, v in chunks.items() if k not in done}
-    executor = executor_for(scheduler, workers, len(todo), log)
+    executor = executor_for(scheduler, workers, len(todo), log, flyer)  # warm: forked
     start = time.perf_counter()  # fan-out: the workers' start (or set-up) is counted
     flown = fly_and_commit(flyer, executor, store, chunks, todo, progress)
     flown_s = time.perf_counter() - start

@@ -2,8 +2,9 @@
 
 One interface (:class:`Executor`: a flyer and chunks in, ``(chunk id, table)`` out as they
 complete) for the serial loop, the local process pool and the Dask cluster
-(``launchtool.dispersions.cluster``): every worker gets the same pickled flyer
-(``launchtool.dispersions.worker``) and flies the same chunks with ``fly_chunk``. The store
+(``launchtool.dispersions.cluster``): every worker gets the same flyer (inherited by a
+forked local worker, else pickled: ``launchtool.dispersions.worker``) and flies the same
+chunks with ``fly_chunk``. The store
 writes each finished chunk to its own file (temporary name, fsync, rename), so a run killed
 at any moment loses at most the chunks in flight, and ``--resume`` flies only the rest.
 :func:`fly_and_commit` is that loop, for every command that flies chunks (``dispersions``,

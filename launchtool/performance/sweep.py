@@ -341,7 +341,7 @@ def run_performance(inputs: PerformanceInputs, settings: PerformanceSettings, ou
     chunks = settings.lines()
     done = store.done()
     todo = {k: v for k, v in chunks.items() if k not in done}
-    executor = executor_for(scheduler, workers, len(todo), log)
+    executor = executor_for(scheduler, workers, len(todo), log, flyer)  # warm: forked
     flown = fly_and_commit(flyer, executor, store, chunks, todo, progress)
     return PerformanceRun(inputs, settings, store.scalars(), digest,
                           time.perf_counter() - begin, flown, store)
