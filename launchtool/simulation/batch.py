@@ -5,6 +5,14 @@ profiles of different lengths). Small batches run serially, one compiled call pe
 (the optimiser's batches: no list to build). Large ones travel as a ``numba.typed.List``
 of problems into a threaded loop; the typed list's own methods compile once per process
 (about 2 s), which only a large batch repays.
+
+Appending a problem to a typed list from Python unboxes every array of it (~20-50 us a
+case, serial). Cases made from one problem by changing a few of its arrays (what
+:func:`launchtool.simulation.bindings.apply` hands out: the arrays no binding touches are
+shared) are therefore sent as the first case and each changed array stacked over the
+cases (:func:`varying_arrays`): the list is built in compiled code, each case the first
+with its own rows of the stacks in place, and is the same list, of the same type, as one
+built in Python. Any other set of cases is appended from Python.
 """
 
 from __future__ import annotations
@@ -13,7 +21,18 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, typeof
+from numba.core import errors, types
+from numba.core.imputils import impl_ret_borrowed
+from numba.extending import (
+    NativeValue,
+    intrinsic,
+    models,
+    overload,
+    register_model,
+    typeof_impl,
+    unbox,
+)
 from numba.typed import List
 
 from launchtool.guidance.phase_start import PS_IGNITION
@@ -24,7 +43,7 @@ from launchtool.simulation.results import (
     PhaseRecord,
     Placards,
     Status,
-    cutoff_code,
+    cutoff_codes,
     event_records,
     phase_records,
     unfired_events,
@@ -66,6 +85,150 @@ class BatchResult:
     def event_records(self, k: int, names: Sequence[str]) -> tuple[EventRecord, ...]:
         """The mission events of case ``k`` as flown, named ``names``."""
         return event_records(names, self.events[k])
+
+
+@dataclass(frozen=True)
+class FieldPath:
+    """Where an array lives in a :class:`Problem`: the record's index in the problem and
+    the array's index in that record, or ``field`` -1 for an array field of the problem
+    itself. Compiled code sees the two indices in the argument's type (a case's record is
+    a heterogeneous tuple: its index must be a constant), so a list builder specialises
+    on the paths, as on any type, at no cost per call."""
+
+    record: int
+    field: int
+
+
+class FieldPathType(types.Type):
+    """Numba's type of a :class:`FieldPath`: the path itself; the value carries nothing."""
+
+    def __init__(self, record: int, field: int):
+        self.record = record
+        self.field = field
+        super().__init__(name=f"FieldPath({record}, {field})")
+
+
+@typeof_impl.register(FieldPath)
+def _typeof_field_path(value: FieldPath, context: object) -> FieldPathType:
+    return FieldPathType(value.record, value.field)
+
+
+register_model(FieldPathType)(models.OpaqueModel)
+
+
+@unbox(FieldPathType)
+def _unbox_field_path(typ, obj, c):
+    return NativeValue(c.context.get_dummy_value())
+
+
+@dataclass(frozen=True)
+class VaryingArrays:
+    """Where a set of cases differs from its first: the arrays at ``paths``, each with the
+    cases' arrays stacked case first in ``stacks``."""
+
+    paths: tuple[FieldPath, ...]
+    stacks: tuple[np.ndarray, ...]
+
+
+def varying_arrays(cases: Sequence[Problem]) -> VaryingArrays | None:
+    """The arrays in which ``cases`` differ from the first case, stacked, when the cases
+    share (by identity) every other field with it and each differing field is an array of
+    one shape and numba type in every case; else None (the cases are appended from
+    Python)."""
+    first = cases[0]
+    rest = cases[1:]
+    paths: list[FieldPath] = []
+    for r, value in enumerate(first):
+        if all(case[r] is value for case in rest):
+            continue
+        if isinstance(value, np.ndarray):
+            paths.append(FieldPath(r, -1))
+            continue
+        if not isinstance(value, tuple):  # a scalar field of the problem (its model)
+            return None
+        for f, leaf in enumerate(value):
+            if all(case[r][f] is leaf for case in rest):
+                continue
+            if not isinstance(leaf, np.ndarray):
+                return None
+            paths.append(FieldPath(r, f))
+    stacks = []
+    for path in paths:
+        r, f = path.record, path.field
+        arrays = [case[r] if f < 0 else case[r][f] for case in cases]
+        leaf = arrays[0]
+        if any(not isinstance(a, np.ndarray) or a.shape != leaf.shape or a.dtype != leaf.dtype
+               for a in arrays):
+            return None
+        stack = np.stack(arrays)
+        if typeof(stack[0]) != typeof(leaf):  # (e.g. a Fortran-ordered or read-only leaf)
+            return None
+        stacks.append(stack)
+    return VaryingArrays(tuple(paths), tuple(stacks))
+
+
+@intrinsic
+def _with_field(typingctx, record, index, value):
+    """A copy of the tuple ``record`` with its field ``index`` (a constant) set to
+    ``value``, of that field's type."""
+    if not isinstance(index, types.IntegerLiteral):
+        raise errors.RequireLiteralValue(index)
+    i = index.literal_value
+    if not isinstance(record, types.BaseTuple) or not 0 <= i < len(record) or (
+            record[i] != value):
+        return None
+
+    def codegen(context, builder, signature, args):
+        copy = builder.insert_value(args[0], args[2], i)
+        # The copy holds a reference to each member, as a tuple built here would.
+        return impl_ret_borrowed(context, builder, signature.return_type, copy)
+
+    return record(record, index, value), codegen
+
+
+def _case_at(base, stacks, k, paths):
+    """``base`` with row ``k`` of each stack at its path (compiled only)."""
+
+
+@overload(_case_at)
+def _case_at_overload(base, stacks, k, paths):
+    # The chain of field replacements the paths' types spell, written out for numba (a
+    # record's index into a heterogeneous tuple must be a constant).
+    lines = ["def impl(base, stacks, k, paths):", "    case = base"]
+    for j, path in enumerate(paths.types):
+        record, field = path.record, path.field
+        if field < 0:
+            lines.append(f"    case = _with_field(case, {record}, stacks[{j}][k])")
+        else:
+            lines.append(f"    case = _with_field(case, {record}, _with_field("
+                         f"case[{record}], {field}, stacks[{j}][k]))")
+    lines.append("    return case")
+    namespace: dict[str, object] = {"_with_field": _with_field}
+    exec("\n".join(lines), namespace)  # noqa: S102 (source built from integers above)
+    return namespace["impl"]
+
+
+@njit(cache=True)
+def _stacked_list(base, stacks, n, paths):
+    # Specialised on the paths (cheap: no flight in it); _threaded is not, as the list
+    # has the type of one appended from Python.
+    cases = List()
+    for k in range(n):
+        cases.append(_case_at(base, stacks, k, paths))
+    return cases
+
+
+def typed_cases(cases: Sequence[Problem]) -> List:
+    """The cases as a ``numba.typed.List``: built in compiled code from the first case
+    and the stacked arrays the cases differ in (:func:`varying_arrays`), else appended
+    one by one."""
+    varying = varying_arrays(cases)
+    if varying is not None:
+        return _stacked_list(cases[0], varying.stacks, len(cases), varying.paths)
+    typed = List()
+    for case in cases:
+        typed.append(case)
+    return typed
 
 
 def _no_record(n_state: int) -> tuple[np.ndarray, ...]:
@@ -121,10 +284,7 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
                result.phase_times, result.steps, result.phase_ps, result.events)
     ign0 = np.asarray(ign0, dtype=np.float64)
     if threads if threads is not None else n >= THREADED_MIN_CASES:
-        typed = List()
-        for case in cases:
-            typed.append(case)
-        _threaded(typed, y0s, float(t0), int(first_phase), ign0, *outputs)
+        _threaded(typed_cases(cases), y0s, float(t0), int(first_phase), ign0, *outputs)
     else:
         no_record = _no_record(y0s.shape[1])
         for k, case in enumerate(cases):
@@ -132,7 +292,10 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
                                    result.events[k], result.steps[k], result.phase_times[k],
                                    result.phase_ps[k], result.summary[k], *no_record)
             result.status_codes[k], result.time_s[k], result.state[k] = s, t, y
-    for k, case in enumerate(cases):
-        result.status_codes[k] = cutoff_code(int(result.status_codes[k]), result.state[k],
-                                             case.earth)
+    if all(case.earth is first.earth for case in cases):
+        mu, radius = first.earth.mu_m3_s2, first.earth.radius_m
+    else:
+        mu = np.array([case.earth.mu_m3_s2 for case in cases])
+        radius = np.array([case.earth.radius_m for case in cases])
+    result.status_codes[:] = cutoff_codes(result.status_codes, result.state, mu, radius)
     return result

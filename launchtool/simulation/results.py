@@ -128,6 +128,32 @@ def cutoff_code(code: int, state: np.ndarray, earth: Earth) -> int:
     return int(code)
 
 
+def cutoff_codes(codes: np.ndarray, states: np.ndarray, mu_m3_s2: float | np.ndarray,
+                 radius_m: float | np.ndarray) -> np.ndarray:
+    """:func:`cutoff_code` of many flights at once (a batch's), in one vectorised pass with
+    the same operations in the same order: ``codes`` (N,) the kernel's, ``states`` (N, n)
+    where each ended, the Earth's ``mu_m3_s2`` and ``radius_m`` shared or one a flight."""
+    codes = np.asarray(codes, dtype=np.int64)
+    inserted = codes == propagator.STATUS_INSERTED
+    if not inserted.any():
+        return codes.copy()
+    rx, ry, rz, vx, vy, vz = (states[:, i] for i in range(6))
+    mu = np.broadcast_to(np.asarray(mu_m3_s2, dtype=np.float64), codes.shape)
+    radius = np.broadcast_to(np.asarray(radius_m, dtype=np.float64), codes.shape)
+    with np.errstate(all="ignore"):  # a non-finite end keeps its code, as there
+        r2 = rx * rx + ry * ry + rz * rz
+        v2 = vx * vx + vy * vy + vz * vz
+        radial = rx * vx + ry * vy + rz * vz
+        h2 = r2 * v2 - radial * radial
+        energy = 0.5 * v2 - mu / np.sqrt(r2)
+        finite = np.isfinite(energy) & np.isfinite(h2)
+        eccentricity = np.sqrt(np.maximum(0.0, 1.0 + 2.0 * energy * h2 / (mu * mu)))
+        perigee_radius_m = h2 / (mu * (1.0 + eccentricity))
+        suborbital = (inserted & finite & (perigee_radius_m < radius)
+                      & ((energy < 0.0) | (radial < 0.0)))
+    return np.where(suborbital, Status.SUBORBITAL.code, codes)
+
+
 #: The unit and the description of each channel a :attr:`Trajectory.history` may hold,
 #: by name (from the one channel table the kernels write by): what a writer labels it with.
 CHANNEL_UNITS: dict[str, str] = {channel.name: channel.unit for channel in CHANNELS}
