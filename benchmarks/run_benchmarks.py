@@ -423,24 +423,39 @@ def _idle_share_pct(tasks: list[dict]) -> float:
     return 100.0 * statistics.mean(shares)
 
 
+def _interleaved_cpu(first: Callable[[], object], second: Callable[[], object],
+                     repeats: int) -> tuple[float, float]:
+    """Median thread CPU seconds of two functions called in turn ``repeats`` times: the
+    two see the same machine (a figure taken after the other would see another load),
+    and CPU time leaves out the time the thread waited for a core."""
+    first()
+    second()
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(repeats):
+        for function, out in ((first, times[0]), (second, times[1])):
+            start = time.thread_time()
+            function()
+            out.append(time.thread_time() - start)
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
 def bench_guided(figures: dict[str, float]) -> None:
     """The guided sample mission against its open-loop twin (the same first stage: the
-    open-loop optimum) per trajectory, and its margin against that optimum."""
+    open-loop optimum) per trajectory, flown in turn and timed in thread CPU, and its
+    margin against that optimum."""
     from launchtool.optimize.run import run_optimize
     from launchtool.simulation.run import fly, prepare
 
     with tempfile.TemporaryDirectory() as tmp:
         optimum = run_optimize(HEAVY, Path(tmp))
-        problem, info, _ = prepare(HEAVY, optimum.steering_path)
-        fly(problem, info, record=False)
-        open_loop = median_time(lambda: fly(problem, info, record=False), 200)
+        twin, twin_info, _ = prepare(HEAVY, optimum.steering_path)
     problem, info, _ = prepare(GUIDED)
     guided = fly(problem, info, record=False)
-    figures["guided_trajectory_ms"] = median_time(
-        lambda: fly(problem, info, record=False), 200) * 1e3
+    open_loop, guided_s = _interleaved_cpu(lambda: fly(twin, twin_info, record=False),
+                                           lambda: fly(problem, info, record=False), 200)
+    figures["guided_trajectory_ms"] = guided_s * 1e3
     figures["open_loop_twin_trajectory_ms"] = open_loop * 1e3
-    figures["guided_to_open_loop_cost_ratio"] = figures["guided_trajectory_ms"] / (
-        open_loop * 1e3)
+    figures["guided_to_open_loop_cost_ratio"] = guided_s / open_loop
     figures["guided_margin_kg"] = guided.propellant_margin_kg
     figures["guided_margin_to_open_loop_optimum_kg"] = (
         guided.propellant_margin_kg - optimum.final.propellant_margin_kg)

@@ -103,14 +103,16 @@ from launchtool.guidance.steering import (
     pitch_in_plane,
     pitch_in_plane_cs,
     plane_angles,
+    yaw_trig,
 )
 from launchtool.numerics import copy_into, hot, wrap_pi
 from launchtool.vehicle.aerodynamics import (
     AE_POINT_MASS,
     AE_SREF,
     Aero,
-    aero_coefficients,
-    center_of_pressure,
+    aero_bracket,
+    center_of_pressure_at,
+    coefficients_at,
 )
 from launchtool.vehicle.mass_properties import MassProperties, cg_and_pitch_inertia
 from launchtool.vehicle.propulsion import PhaseStack, Propulsion, mass_and_thrust
@@ -146,7 +148,9 @@ W_BODY_AIR = 18  # the 6DOF: air-relative direction in body axes
 W_RELATIVE = 19  # the 6DOF: command frame seen from the body (rows 19-21)
 W_COUNT = 22  # flight-wide slots, WC_* below
 W_EARTH = 23  # the Earth angle's cosine and sine at the time last evaluated (WE_* below)
-WORK_ROWS = 24
+W_YAW = 24  # the commanded yaw, its cosine and sine last computed (steering.yaw_trig)
+W_BRACKETS = 25  # the brackets last found in short tables (WB_* below; bracket_near)
+WORK_ROWS = 26
 # Slots of row W_COUNT
 WC_EVALUATIONS = 0  # derivative evaluations so far (the propagator's cost counter)
 WC_ALL_CHANNELS = 1  # 1.0: a full evaluation derives every recorded channel (a recording
@@ -157,6 +161,11 @@ WC_WIND_BRACKET = 2  # the wind profile's bracket last looked up (its lower leve
 WE_TIME = 0
 WE_COS = 1
 WE_SIN = 2
+# Slots of row W_BRACKETS: consecutive evaluations look up nearby abscissae (a bisection's
+# unpredictable branches cost more than the step or two from the last bracket)
+WB_AERO = 0  # the Mach number in the phase's aerodynamic set
+WB_MASS = 1  # the propellant on board in the mass properties (the closed loop)
+WB_GAINS = 2  # the flight time in the autopilot's gain schedule (the closed loop)
 # What a full evaluation derives when nothing records: what the flight itself reads (the
 # placards, the impact check, the event functions, the guided phases' ambient pressure).
 FLIGHT_CHANNELS = (AX_ALTITUDE, AX_DYNAMIC_PRESSURE, AX_Q_ALPHA, AX_HEATING,
@@ -333,18 +342,23 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
     mass, propellant, thrust = mass_and_thrust(propulsion, phase.stack, t, y,
                                                layout.propellant, ps, PS_IGNITION, pressure, dy)
 
-    # Steering: the command, and the body axis (the command itself in the plain 3DOF).
+    # Steering: the command, and the body axis (the command itself in the plain 3DOF; a
+    # closed loop flies the commanded angles and needs the command's axis only to record).
     i_theta = layout.pitch
     command = work[W_COMMAND]
+    closed = enhanced and phase.closed_loop
+    yaw_memory = work[W_YAW]
     theta_cmd, psi_cmd = commanded_axis(
         phase.law, t - ps[PS_T_START], ps[PS_LENGTH], ps[PS_THETA], ps[PS_PSI], ps[PS_ALPHA0],
         ps[PS_BETA0], tmp, has_air, frame, steer_table, ps, command,
+        not closed or (full and work[W_COUNT, WC_ALL_CHANNELS] != 0.0), yaw_memory,
     )
     aero_set = phase.aero_set
-    ca, cna = aero_coefficients(aero, aero_set, mach, phase.powered)
+    brackets = work[W_BRACKETS]
+    mach_lo, mach_hi, mach_w = aero_bracket(aero, aero_set, mach, brackets, WB_AERO)
+    ca, cna = coefficients_at(aero, mach_lo, mach_hi, mach_w, phase.powered)
     qs = qbar * aero.sets[aero_set, AE_SREF]
     axis = work[W_AXIS]
-    closed = enhanced and phase.closed_loop
     delta = 0.0
     sensed = 0.0
     mu_alpha = 0.0
@@ -361,14 +375,13 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
         # yaw stays the command (pitch plane only).
         theta = y[i_theta]
         theta_dot = y[i_theta + 1]
-        cos_psi = np.cos(psi_cmd)
-        sin_psi = np.sin(psi_cmd)
+        cos_psi, sin_psi = yaw_trig(psi_cmd, yaw_memory)
         axis_and_up_normal(theta, cos_psi, sin_psi, frame, axis, normal_up)
         alpha = 0.0
         if has_air:
             alpha = theta - pitch_in_plane_cs(tmp, frame, cos_psi, sin_psi)
-        x_cg, inertia = cg_and_pitch_inertia(mass_properties, propellant)
-        x_cp = center_of_pressure(aero, aero_set, mach)
+        x_cg, inertia = cg_and_pitch_inertia(mass_properties, propellant, brackets, WB_MASS)
+        x_cp = center_of_pressure_at(aero, mach_lo, mach_hi, mach_w)
         n_alpha = qs * cna
         n_alpha_per_mass = n_alpha / mass
         l_alpha = x_cg - x_cp
@@ -376,7 +389,7 @@ def evaluate(earth: Earth, atmosphere: Atmosphere, wind: Wind, propulsion: Propu
         mu_alpha = n_alpha * l_alpha / inertia
         mu_c = thrust * l_c / inertia
         mu_alpha_loop = mu_alpha if loop.mu_alpha_in_loop else 0.0
-        k1, k2, k3, k4 = scheduled_gains(loop, t)
+        k1, k2, k3, k4 = scheduled_gains(loop, t, brackets, WB_GAINS)
         delta, theta_ddot, sensed, denominator = pitch_loop(
             theta_cmd - theta, theta_dot, alpha, mu_alpha_loop, mu_c, n_alpha_per_mass,
             thrust / mass, x_cg - loop.sensor_from_nose_m, k1, k2, k3, k4,

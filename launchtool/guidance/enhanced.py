@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import bracket, value_at
+from launchtool.numerics import bracket, bracket_near, value_at
 
 MIN_LOOP_DENOMINATOR = 0.05  # 1 + K4 K3 dA/d(delta) below this: the LASS loop is ill-posed
 
@@ -83,8 +83,13 @@ def scheduled_coefficients(loop: PitchLoop, t: float):
     """Gain coefficients g1..g4 of the schedule at flight time ``t`` (LASS window and the
     LASS switch applied to g3)."""
     table = loop.schedule
-    n = table.shape[1]
-    lo, hi, w = bracket(t, table, 0, n)
+    lo, hi, w = bracket(t, table, 0, table.shape[1])
+    return _coefficients_at(loop, t, lo, hi, w)
+
+
+@njit(cache=True, inline="always")
+def _coefficients_at(loop: PitchLoop, t: float, lo: int, hi: int, w: float):
+    table = loop.schedule
     g1 = value_at(table, GS_ATTITUDE, lo, hi, w)
     g2 = value_at(table, GS_RATE, lo, hi, w)
     g3 = value_at(table, GS_LASS, lo, hi, w)
@@ -95,9 +100,13 @@ def scheduled_coefficients(loop: PitchLoop, t: float):
 
 
 @njit(cache=True, inline="always")
-def scheduled_gains(loop: PitchLoop, t: float):
-    """Bode gains K1 (rad/rad), K2 (s), K3 (rad per m/s^2), K4 at flight time ``t``."""
-    g1, g2, g3, g4 = scheduled_coefficients(loop, t)
+def scheduled_gains(loop: PitchLoop, t: float, memory: np.ndarray, slot: int):
+    """Bode gains K1 (rad/rad), K2 (s), K3 (rad per m/s^2), K4 at flight time ``t``, the
+    schedule's bracket found from the one ``memory[slot]`` keeps
+    (:func:`launchtool.numerics.bracket_near`: the same values as a bisection)."""
+    table = loop.schedule
+    lo, hi, w = bracket_near(t, table, 0, table.shape[1], memory, slot)
+    g1, g2, g3, g4 = _coefficients_at(loop, t, lo, hi, w)
     return g1 * loop.h1, g2 * loop.h2, g3 * loop.h3, g4 * loop.h4
 
 

@@ -134,12 +134,32 @@ def law_of(steering: Steering, p: int) -> SteeringLaw:
 @njit(cache=True, inline="always")
 def axis_from_angles(theta: float, psi: float, frame: np.ndarray, out: np.ndarray):
     """Body axis (ECI unit vector) for launch-frame pitch ``theta`` and yaw ``psi``."""
+    axis_from_angles_cs(theta, np.cos(psi), np.sin(psi), frame, out)
+
+
+@njit(cache=True, inline="always")
+def axis_from_angles_cs(theta: float, cos_psi: float, sin_psi: float, frame: np.ndarray,
+                        out: np.ndarray):
+    """:func:`axis_from_angles` for a yaw given by its cosine and sine."""
     ct = np.cos(theta)
     a = np.sin(theta)
-    b = ct * np.cos(psi)
-    c = ct * np.sin(psi)
+    b = ct * cos_psi
+    c = ct * sin_psi
     for i in range(3):
         out[i] = a * frame[0, i] + b * frame[1, i] + c * frame[2, i]
+
+
+@njit(cache=True, inline="always")
+def yaw_trig(psi: float, memory: np.ndarray):
+    """``(cos(psi), sin(psi))``, kept in ``memory`` (yaw, cosine, sine) for the next call:
+    a phase's yaw seldom changes (most laws hold it), so most evaluations reuse the pair.
+    (A kept pair is never (0, 0): a zeroed memory holds nothing.)"""
+    if psi == memory[0] and (memory[1] != 0.0 or memory[2] != 0.0):
+        return memory[1], memory[2]
+    c = np.cos(psi)
+    s = np.sin(psi)
+    memory[0], memory[1], memory[2] = psi, c, s
+    return c, s
 
 
 @njit(cache=True, inline="always")
@@ -205,6 +225,14 @@ def _start_yaw(law: SteeringLaw, psi_start: float) -> float:
     return law.yaw_rad if law.yaw_given else psi_start
 
 
+@njit(cache=True, inline="always")
+def _axis(theta: float, psi: float, frame: np.ndarray, out: np.ndarray, needed: bool,
+          yaw_memory: np.ndarray):
+    if needed:
+        c, s = yaw_trig(psi, yaw_memory)
+        axis_from_angles_cs(theta, c, s, frame, out)
+
+
 @hot
 def commanded_axis(
     law: SteeringLaw,
@@ -220,13 +248,18 @@ def commanded_axis(
     table: np.ndarray,
     ps: np.ndarray,
     out: np.ndarray,
+    axis_needed: bool,
+    yaw_memory: np.ndarray,
 ) -> tuple[float, float]:
     """Write the commanded body axis into ``out``; return the commanded pitch and yaw (rad,
     launch frame: ``axis_from_angles`` of the pair is ``out``).
 
     ``tau`` is the time since the phase started, ``length`` the phase's duration,
     ``table`` the steering record's attitude-table nodes and ``ps`` the phase's values (a
-    guided phase's current solution among them).
+    guided phase's current solution among them). With ``axis_needed`` false a law that
+    gives its angles leaves ``out`` as it was (a closed loop flies the angles, and reads
+    the axis only to record it); ``yaw_memory`` keeps the yaw's cosine and sine
+    (:func:`yaw_trig`).
     """
     kind = law.law
     if kind == LAW_GUIDED:
@@ -235,23 +268,23 @@ def commanded_axis(
     if kind == LAW_PITCH_OVER:
         ramp = tau - law.b * 0.5 * tau * tau / length if length > 0.0 else 0.0
         theta = theta_start - law.a * ramp
-        axis_from_angles(theta, psi_start, frame, out)
+        _axis(theta, psi_start, frame, out, axis_needed, yaw_memory)
         return theta, psi_start
     if kind == LAW_PITCH_RATE:
         theta = theta_start + law.a * tau
         psi = _start_yaw(law, psi_start) + law.b * tau
-        axis_from_angles(theta, psi, frame, out)
+        _axis(theta, psi, frame, out, axis_needed, yaw_memory)
         return theta, psi
     if kind == LAW_LINEAR_TANGENT:
         theta = np.arctan(law.a + law.b * tau)
         psi = _start_yaw(law, psi_start)
-        axis_from_angles(theta, psi, frame, out)
+        _axis(theta, psi, frame, out, axis_needed, yaw_memory)
         return theta, psi
     if kind == LAW_ATTITUDE_TABLE:
         lo, hi, w = bracket(tau, table, law.table_start, law.table_count)
         theta = value_at(table, ST_PITCH, lo, hi, w)
         psi = value_at(table, ST_YAW, lo, hi, w)
-        axis_from_angles(theta, psi, frame, out)
+        _axis(theta, psi, frame, out, axis_needed, yaw_memory)
         return theta, psi
     if kind in (LAW_ZERO_ALPHA, LAW_ALPHA_RAMP) and has_airspeed:
         gamma_air, psi_air = angles_from_axis(v_air_unit, frame, psi_start)
@@ -261,8 +294,8 @@ def commanded_axis(
         remaining = 1.0 - tau / length if length > 0.0 else 0.0
         theta = gamma_air + alpha0 * remaining
         psi = psi_air + beta0 * remaining
-        axis_from_angles(theta, psi, frame, out)
+        _axis(theta, psi, frame, out, axis_needed, yaw_memory)
         return theta, psi
     # LAW_HOLD, or an air-relative law with no airspeed to align with.
-    axis_from_angles(theta_start, psi_start, frame, out)
+    _axis(theta_start, psi_start, frame, out, axis_needed, yaw_memory)
     return theta_start, psi_start

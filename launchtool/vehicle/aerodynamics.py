@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import bracket, interp_table, value_at
+from launchtool.numerics import bracket, bracket_near, value_at
 
 # Columns of Aero.sets
 AE_START = 0  # first column of the set's curves
@@ -81,8 +81,24 @@ def aero_coefficients(aero: Aero, set_index: int, mach: float, powered: bool):
     """Axial force coefficient and normal-force slope (per rad) of one aerodynamic set."""
     start = int(aero.sets[set_index, AE_START])
     count = int(aero.sets[set_index, AE_COUNT])
+    lo, hi, w = bracket(mach, aero.curves, start, count)
+    return coefficients_at(aero, lo, hi, w, powered)
+
+
+@njit(cache=True, inline="always")
+def aero_bracket(aero: Aero, set_index: int, mach: float, memory: np.ndarray, slot: int):
+    """Where ``mach`` falls in one aerodynamic set's curves (a :func:`bracket`, found from
+    the one ``memory[slot]`` keeps: :func:`launchtool.numerics.bracket_near`): every
+    coefficient of the set at that Mach number is read from it."""
+    start = int(aero.sets[set_index, AE_START])
+    count = int(aero.sets[set_index, AE_COUNT])
+    return bracket_near(mach, aero.curves, start, count, memory, slot)
+
+
+@njit(cache=True, inline="always")
+def coefficients_at(aero: Aero, lo: int, hi: int, w: float, powered: bool):
+    """:func:`aero_coefficients` at an :func:`aero_bracket`."""
     curves = aero.curves
-    lo, hi, w = bracket(mach, curves, start, count)
     ca = value_at(curves, AC_CA_ON if powered else AC_CA_OFF, lo, hi, w)
     return ca, value_at(curves, AC_CNA, lo, hi, w)
 
@@ -92,4 +108,11 @@ def center_of_pressure(aero: Aero, set_index: int, mach: float) -> float:
     """Centre of pressure of one aerodynamic set, m from the nose."""
     start = int(aero.sets[set_index, AE_START])
     count = int(aero.sets[set_index, AE_COUNT])
-    return interp_table(mach, aero.curves, AC_XCP, start, count)
+    lo, hi, w = bracket(mach, aero.curves, start, count)
+    return center_of_pressure_at(aero, lo, hi, w)
+
+
+@njit(cache=True, inline="always")
+def center_of_pressure_at(aero: Aero, lo: int, hi: int, w: float) -> float:
+    """:func:`center_of_pressure` at an :func:`aero_bracket`."""
+    return value_at(aero.curves, AC_XCP, lo, hi, w)

@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from launchtool.numerics import bracket, value_at
+from launchtool.numerics import bracket, bracket_near, value_at
 
 # Rows of MassProperties.table
 MP_PROPELLANT = 0  # propellant on board (kg), increasing
@@ -47,9 +47,12 @@ def mass_properties_at(mass: MassProperties, propellant_kg: float):
 
 
 @njit(cache=True, inline="always")
-def cg_and_pitch_inertia(mass: MassProperties, propellant_kg: float):
-    """``(x_cg, I_yy)`` for the propellant on board (the enhanced 3DOF's pitch plane)."""
+def cg_and_pitch_inertia(mass: MassProperties, propellant_kg: float, memory: np.ndarray,
+                         slot: int):
+    """``(x_cg, I_yy)`` for the propellant on board (the enhanced 3DOF's pitch plane), the
+    table's bracket found from the one ``memory[slot]`` keeps
+    (:func:`launchtool.numerics.bracket_near`: the same values)."""
     table = mass.table
     n = table.shape[1]
-    lo, hi, w = bracket(propellant_kg, table, 0, n)
+    lo, hi, w = bracket_near(propellant_kg, table, 0, n, memory, slot)
     return value_at(table, MP_XCG, lo, hi, w), value_at(table, MP_IYY, lo, hi, w)
