@@ -41,7 +41,7 @@ def _aero_walk(aero, sets: np.ndarray, machs: np.ndarray, memory: np.ndarray) ->
     out = np.zeros((machs.shape[0], 3))
     for i in range(machs.shape[0]):
         lo, hi, w = aero_bracket(aero, sets[i], machs[i], memory, 0)
-        out[i] = lo, hi, w
+        out[i, 0], out[i, 1], out[i, 2] = lo, hi, w
     return out
 
 
@@ -51,7 +51,7 @@ def _aero_bisect(aero, sets: np.ndarray, machs: np.ndarray) -> np.ndarray:
     for i in range(machs.shape[0]):
         start = int(aero.sets[sets[i], AE_START])
         lo, hi, w = bracket(machs[i], aero.curves, start, int(aero.sets[sets[i], AE_COUNT]))
-        out[i] = lo, hi, w
+        out[i, 0], out[i, 1], out[i, 2] = lo, hi, w
     return out
 
 
