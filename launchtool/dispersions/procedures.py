@@ -55,11 +55,14 @@ from launchtool.dispersions.statistics import (
 from launchtool.errors import InputError
 from launchtool.optimize.driver import OptimizationResult, solve_locally
 from launchtool.optimize.upper_stage import (
+    NeighbouringOptimum,
     UpperStageStart,
     feasible,
     first_open_phase,
+    neighbouring_optimum,
     replan_by_continuation,
     upper_stage_nlp,
+    upper_stage_nlp_from,
     with_guided_upper_stage,
 )
 from launchtool.outputs.reports import fmt, markdown_table
@@ -307,10 +310,22 @@ class Retarget(Procedure):
         # Where the undispersed plan hands over: the plan's values are its upper stage's
         # optimum there, the known end of every sample's continuation.
         self.plan_start: UpperStageStart | None = None
+        # The optimum's first-order change with the hand-over from there, once per set:
+        # each sample's re-plan starts from its neighbouring optimum (None: the plan's
+        # values).
+        self.neighbour: NeighbouringOptimum | None = None
         nominal = self.fly_plan(None)
         if np.any(nominal.history["phase"] == self.handover_phase):
             self.plan_start = UpperStageStart.of(nominal, self.handover_phase,
                                                  self.upper_problem)
+            plan_nlp, bindings = upper_stage_nlp_from(
+                self.upper_problem, self.upper_info, self.plan_start, self.handover_phase, {})
+            self.plan_x = plan_nlp.x_initial
+            self.paths = [b.binding.path for b in bindings]
+            self.plan_bounds = (plan_nlp.lower, plan_nlp.upper)
+            self.neighbour = neighbouring_optimum(
+                self.upper_problem, self.upper_info, self.handover_phase, self.plan_start,
+                self.plan_x, self.settings)
 
     def fly(self, values: np.ndarray | None, index: int | None = None,
             record: Record = True) -> SampleFlight:
@@ -333,7 +348,12 @@ class Retarget(Procedure):
         meets the target beyond them)."""
         upper = self.upper_problem if values is None else apply_inputs(
             self.upper_problem, self.upper_info, self.upper_inputs, values)
-        nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, {})
+        start = UpperStageStart.of(flight, self.handover_phase, upper)
+        guess: dict[str, float] = {}
+        if self.neighbour is not None:
+            first = np.clip(self.neighbour.guess(start), *self.plan_bounds)
+            guess = {path: float(value) for path, value in zip(self.paths, first, strict=True)}
+        nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, guess)
         solved: OptimizationResult | None = None
         iterations, held = 0, True
         # From a plan-value start that does not even cut off (it dives back into the air
@@ -348,9 +368,8 @@ class Retarget(Procedure):
         if self.plan_start is not None and not (solved is not None and feasible(solved)
                                                 and solved.evaluation.margin_kg >= 0.0):
             replan = replan_by_continuation(
-                upper, self.upper_info, self.handover_phase, self.plan_start, nlp.x_initial,
-                UpperStageStart.of(flight, self.handover_phase, upper), self.settings,
-                nlp.counters)
+                upper, self.upper_info, self.handover_phase, self.plan_start, self.plan_x,
+                start, self.settings, nlp.counters)
             if replan is not None:
                 iterations += replan.iterations
                 if replan.fraction >= 1.0 and (solved is None or _better(

@@ -194,6 +194,79 @@ def _solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, pha
     return solve_locally(nlp, settings, restore=True, restore_within=RESTORED_WITHIN)
 
 
+# Steps of the neighbouring optimum's differences, by hand-over component: position (m),
+# velocity (m/s), propellant (kg), time (s), pitch and yaw (rad). Of the order of a
+# sample's spread over a tenth: the optimum's path is smooth there, the solves' own
+# convergence error (~1e-6 scaled) small beside the change.
+HANDOVER_STEPS = {"position": 100.0, "velocity": 1.0, "propellant": 100.0, "time": 0.5,
+                  "angle": 1e-3}
+
+
+def handover_components(start: UpperStageStart) -> np.ndarray:
+    """A start as a vector: position, velocity and propellant (the point-mass states), its
+    time, pitch and yaw."""
+    handover = start.handover
+    return np.concatenate([handover.state, [handover.time_s, start.pitch_rad, start.yaw_rad]])
+
+
+def _with_components(start: UpperStageStart, components: np.ndarray) -> UpperStageStart:
+    """``start`` with its components (:func:`handover_components`) replaced."""
+    n = start.handover.state.size
+    return UpperStageStart(replace(start.handover, state=components[:n].copy(),
+                                   time_s=float(components[n])),
+                           float(components[n + 1]), float(components[n + 2]))
+
+
+@dataclass(frozen=True)
+class NeighbouringOptimum:
+    """The upper stage's optimum to first order in the hand-over: ``x_known`` (the optimum
+    from ``known``) plus ``sensitivity`` times the change of the hand-over's components
+    (:func:`handover_components`): a re-plan's first guess from a nearby hand-over."""
+
+    known: UpperStageStart
+    x_known: np.ndarray  # physical units, every variable
+    sensitivity: np.ndarray  # d x* / d component (variables x components)
+
+    def guess(self, start: UpperStageStart) -> np.ndarray:
+        """The predicted optimum from ``start`` (physical units, every variable)."""
+        change = handover_components(start) - handover_components(self.known)
+        return self.x_known + self.sensitivity @ change
+
+
+def neighbouring_optimum(problem: Problem, info: ProblemInfo, phase: int,
+                         known: UpperStageStart, x_known: np.ndarray,
+                         settings: OptimizerSettings) -> NeighbouringOptimum | None:
+    """How the upper stage's optimum moves with its hand-over, from ``known`` (whose
+    optimum is near ``x_known``): the optimum re-solved from ``known`` and from ``known``
+    with each component of its hand-over stepped (HANDOVER_STEPS; a component no flight
+    depends on, as an empty tank's, is left out), forward differences of the converged
+    optima. None: a solve did not converge (no first guess better than ``x_known``)."""
+    counters = Counters()
+    base = _solve_from(problem, info, known, phase, x_known, settings, counters)
+    if not (feasible(base) and base.evaluation.margin_kg >= 0.0):
+        return None
+    components = handover_components(known)
+    layout = problem.layout
+    steps = np.zeros(components.size)
+    steps[0:3] = HANDOVER_STEPS["position"]
+    steps[3:6] = HANDOVER_STEPS["velocity"]
+    propellant = components[layout.propellant:layout.propellant + layout.n_elements]
+    steps[layout.propellant:layout.propellant + layout.n_elements] = np.where(
+        propellant > 0.0, HANDOVER_STEPS["propellant"], 0.0)
+    steps[-3] = HANDOVER_STEPS["time"]
+    steps[-2:] = HANDOVER_STEPS["angle"]
+    sensitivity = np.zeros((base.x.size, components.size))
+    for j in np.flatnonzero(steps):
+        stepped = components.copy()
+        stepped[j] += steps[j]
+        result = _solve_from(problem, info, _with_components(known, stepped), phase, base.x,
+                             settings, counters)
+        if not (feasible(result) and result.evaluation.margin_kg >= 0.0):
+            return None
+        sensitivity[:, j] = (result.x - base.x) / steps[j]
+    return NeighbouringOptimum(known, base.x, sensitivity)
+
+
 def with_guided_upper_stage(loaded: LoadedMission) -> LoadedMission:
     """The mission with every phase after first-stage (closed-loop) flight guided (the
     default cycle and freeze), unless it guides already."""
