@@ -228,8 +228,7 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
     def violations(z: np.ndarray, placards: bool) -> np.ndarray:
         _, eq, ineq = cache.at(z)
         missed = np.concatenate([eq, np.minimum(ineq, 0.0) * placards])
-        if within is not None and np.all(np.abs(missed) <= within) and (
-                placards or np.all(np.asarray(ineq) >= -within)):
+        if within is not None and np.all(np.abs(missed) <= within):
             raise _RestoredError(z.copy())
         return missed
 
@@ -250,7 +249,13 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
                               method="trf", x_scale="jac", max_nfev=RESTORE_EVALUATIONS,
                               args=(placards,)).x
         except _RestoredError as restored:
-            return restored.z
+            # What this pass restores is met: done if the placards are too, else the
+            # placards' pass goes on from here (the target-only pass run on to a cost of
+            # ~1e-20 beside a violated placard was ~60 flights a solve the placards' pass
+            # then moved away from).
+            z = restored.z
+            if placards or np.all(np.asarray(cache.at(z)[2]) >= -within):
+                return z
     return z
 
 
