@@ -342,10 +342,10 @@ class Retarget(Procedure):
     def _retarget(self, values: np.ndarray | None, flight: Trajectory, result: SampleResult
                   ) -> RetargetResult:
         """Re-solve the upper stage from this sample's hand-over (its own vehicle): from
-        the plan's values, and, when that does not converge with propellant left (or the
-        plan's values do not even cut off there), by continuation from the plan's own
-        hand-over (the better of the two re-plans that hold the placards, else one that
-        meets the target beyond them)."""
+        its neighbouring optimum (the plan's values when there is none), and, when that
+        does not converge with propellant left (or that start does not even cut off
+        there), by continuation from the plan's own hand-over (the better of the two
+        re-plans that hold the placards, else one that meets the target beyond them)."""
         upper = self.upper_problem if values is None else apply_inputs(
             self.upper_problem, self.upper_info, self.upper_inputs, values)
         start = UpperStageStart.of(flight, self.handover_phase, upper)
@@ -356,14 +356,15 @@ class Retarget(Procedure):
         nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, guess)
         solved: OptimizationResult | None = None
         iterations, held = 0, True
-        # From a plan-value start that does not even cut off (it dives back into the air
-        # and impacts) the warm-started solve has no usable gradient: the continuation
-        # goes first, the warm start only where that does not reach a re-plan within the
+        # From a start that does not even cut off (it dives back into the air and
+        # impacts) the warm-started solve has no usable gradient: the continuation goes
+        # first, the warm start only where that does not reach a re-plan within the
         # placards (the same choice between the two as when the warm start goes first).
-        skipped = (self.plan_start is not None
-                   and not nlp.evaluate(nlp.x_initial[None])[0].status.cut_off)
+        # The start's flight is the solves' first (flown once).
+        initial = nlp.evaluate(nlp.full_x(nlp.scaled_start())[None])[0]
+        skipped = self.plan_start is not None and not initial.status.cut_off
         if not skipped:
-            solved = solve_locally(nlp, self.settings)
+            solved = solve_locally(nlp, self.settings, initial=initial)
             iterations = solved.iterations
         if self.plan_start is not None and not (solved is not None and feasible(solved)
                                                 and solved.evaluation.margin_kg >= 0.0):
@@ -376,7 +377,7 @@ class Retarget(Procedure):
                         replan.result, replan.placards_held, solved)):
                     solved, held = replan.result, replan.placards_held
         if skipped and (solved is None or not held):
-            direct = solve_locally(nlp, self.settings)
+            direct = solve_locally(nlp, self.settings, initial=initial)
             iterations += direct.iterations
             if solved is None or not _better(solved, held, direct):
                 solved, held = direct, True

@@ -276,19 +276,23 @@ def closest_to_feasible(nlp: TrajectoryNLP, settings: OptimizerSettings, x: np.n
 
 def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
                   progress: ProgressCallback | None = None,
-                  restore: bool = False, restore_within: float | None = None
-                  ) -> OptimizationResult:
+                  restore: bool = False, restore_within: float | None = None,
+                  initial: Evaluation | None = None) -> OptimizationResult:
     """One local optimisation from the NLP's start: maximise the propellant margin subject
     to the target and placards. With ``restore``, a start that misses the target by more
     than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``, to
-    within ``restore_within`` tolerances when given)."""
+    within ``restore_within`` tolerances when given). ``initial``: the start's flight
+    (``nlp.evaluate`` of ``nlp.full_x(nlp.scaled_start())``) when the caller has flown it
+    already (it is not flown again)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
     start = time.perf_counter()
     cache = _Cache(nlp, settings)
     free = nlp.free
-    z0 = nlp.x_initial[free] / nlp.scale[free]
+    z0 = nlp.scaled_start()
     bounds = Bounds(nlp.lower[free] / nlp.scale[free], nlp.upper[free] / nlp.scale[free])
+    if initial is not None:
+        cache.z, cache.evaluation, cache.values = z0.copy(), initial, cache._scaled(initial)
     cache.at(z0)
     initial = cache.evaluation
     assert initial is not None

@@ -255,6 +255,10 @@ class TrajectoryNLP:
         return target - conditions["speed_mps"]
 
     # -- scaled NLP view -----------------------------------------------------------------
+    def scaled_start(self) -> np.ndarray:
+        """The free variables' start, scaled: where a solve starts."""
+        return self.x_initial[self.free] / self.scale[self.free]
+
     def full_x(self, z: np.ndarray) -> np.ndarray:
         """Physical vector of all variables from the scaled free ones."""
         x = self.x_initial.copy()
