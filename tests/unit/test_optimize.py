@@ -293,3 +293,45 @@ def test_restoration_stops_within_the_tolerance_asked() -> None:
     assert np.allclose(z_full, root, atol=1e-9)
     assert np.max(np.abs(early.a @ z_early - early.b)) <= 0.1
     assert early.flights < full.flights
+
+
+class _LinearWithPlacard:
+    """A stand-in for the NLP's cache: one equality 2 z0 + z1 - 1 (the target) and one
+    inequality z1 - 2 >= 0 (a placard), violated where the least squares on the target
+    alone lands from (40, -30)."""
+
+    def at(self, z: np.ndarray):
+        return 0.0, np.array([2.0 * z[0] + z[1] - 1.0]), np.array([z[1] - 2.0])
+
+    def gradients(self, z: np.ndarray):
+        return np.zeros(2), np.array([[2.0, 1.0]]), np.array([[0.0, 1.0]])
+
+
+def test_restoration_goes_on_to_the_placards_once_the_target_is_met(monkeypatch) -> None:
+    """Told ``within``, the target-only pass stops at the first point that meets the
+    target so closely, the placard still violated there; the placards' pass starts from
+    that point (not from the target's root, ~60 flights on in a re-plan) and ends
+    within the tolerance asked of both."""
+    import scipy.optimize
+    from scipy.optimize import Bounds
+
+    from launchtool.optimize.driver import restore_feasibility
+
+    passes = []
+    least_squares = scipy.optimize.least_squares
+
+    def recorded(fun, x0, *args, **kwargs):
+        passes.append((kwargs["args"][0], np.array(x0, dtype=float)))
+        return least_squares(fun, x0, *args, **kwargs)
+
+    monkeypatch.setattr(scipy.optimize, "least_squares", recorded)
+    cache = _LinearWithPlacard()
+    z = restore_feasibility(cache, np.array([40.0, -30.0]), Bounds(np.full(2, -100.0),
+                                                                    np.full(2, 100.0)),
+                            within=0.1)
+    _, eq, ineq = cache.at(z)
+    assert abs(eq[0]) <= 0.1 and ineq[0] >= -0.1
+    assert [placards for placards, _ in passes] == [False, True]
+    _, eq_start, ineq_start = cache.at(passes[1][1])
+    assert 1e-6 < abs(eq_start[0]) <= 0.1  # met to within, not run down to the root
+    assert ineq_start[0] < -0.1
