@@ -70,6 +70,9 @@ from launchtool.simulation.problem import Problem, compile_mission
 from launchtool.simulation.results import Status
 from launchtool.simulation.run import Trajectory, fly
 
+# A re-plan from the neighbouring optimum's first guess that keeps this much less than the
+# optimum it predicted has found another local optimum: the continuation is tried too.
+PREDICTION_SHORTFALL_KG = 100.0
 TO_TARGET = SuccessRule("inserted with propellant left and every target condition within "
                         "tolerance", requires_target=True)
 
@@ -366,8 +369,11 @@ class Retarget(Procedure):
         if not skipped:
             solved = solve_locally(nlp, self.settings, initial=initial)
             iterations = solved.iterations
-        if self.plan_start is not None and not (solved is not None and feasible(solved)
-                                                and solved.evaluation.margin_kg >= 0.0):
+        # A re-plan from the first guess well short of the margin it predicted has found
+        # another local optimum: the continuation may find the predicted one.
+        short = bool(guess) and solved is not None and self._short_of_prediction(solved, start)
+        if self.plan_start is not None and (short or not (
+                solved is not None and feasible(solved) and solved.evaluation.margin_kg >= 0.0)):
             replan = replan_by_continuation(
                 upper, self.upper_info, self.handover_phase, self.plan_start, self.plan_x,
                 start, self.settings, nlp.counters)
@@ -399,6 +405,15 @@ class Retarget(Procedure):
                        target_met=(target_met(evaluation.conditions, self.info.mission.target)
                                    and not margin < 0.0),
                        placards_held=held)
+
+    def _short_of_prediction(self, solved: OptimizationResult, start: UpperStageStart
+                             ) -> bool:
+        """A re-plan from the first guess that converged with propellant left, but short of
+        the neighbouring optimum's predicted margin by more than PREDICTION_SHORTFALL_KG."""
+        assert self.neighbour is not None
+        return (feasible(solved) and solved.evaluation.margin_kg >= 0.0
+                and solved.evaluation.margin_kg
+                < self.neighbour.margin_kg(start) - PREDICTION_SHORTFALL_KG)
 
     def report_blocks(self, table: Table) -> dict[str, Any]:
         """How many re-plans met the target only beyond a placard."""

@@ -226,11 +226,18 @@ class NeighbouringOptimum:
     known: UpperStageStart
     x_known: np.ndarray  # physical units, every variable
     sensitivity: np.ndarray  # d x* / d component (variables x components)
+    margin_known_kg: float  # the optimum's propellant margin from ``known``
+    margin_sensitivity: np.ndarray  # d margin* / d component (kg per unit)
 
     def guess(self, start: UpperStageStart) -> np.ndarray:
         """The predicted optimum from ``start`` (physical units, every variable)."""
         change = handover_components(start) - handover_components(self.known)
         return self.x_known + self.sensitivity @ change
+
+    def margin_kg(self, start: UpperStageStart) -> float:
+        """The predicted optimum's propellant margin from ``start`` (first order)."""
+        change = handover_components(start) - handover_components(self.known)
+        return self.margin_known_kg + float(self.margin_sensitivity @ change)
 
 
 def neighbouring_optimum(problem: Problem, info: ProblemInfo, phase: int,
@@ -256,6 +263,7 @@ def neighbouring_optimum(problem: Problem, info: ProblemInfo, phase: int,
     steps[-3] = HANDOVER_STEPS["time"]
     steps[-2:] = HANDOVER_STEPS["angle"]
     sensitivity = np.zeros((base.x.size, components.size))
+    margin_sensitivity = np.zeros(components.size)
     for j in np.flatnonzero(steps):
         stepped = components.copy()
         stepped[j] += steps[j]
@@ -264,7 +272,10 @@ def neighbouring_optimum(problem: Problem, info: ProblemInfo, phase: int,
         if not (feasible(result) and result.evaluation.margin_kg >= 0.0):
             return None
         sensitivity[:, j] = (result.x - base.x) / steps[j]
-    return NeighbouringOptimum(known, base.x, sensitivity)
+        margin_sensitivity[j] = (result.evaluation.margin_kg - base.evaluation.margin_kg
+                                 ) / steps[j]
+    return NeighbouringOptimum(known, base.x, sensitivity, base.evaluation.margin_kg,
+                               margin_sensitivity)
 
 
 def with_guided_upper_stage(loaded: LoadedMission) -> LoadedMission:
