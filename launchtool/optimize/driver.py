@@ -228,8 +228,7 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
     def violations(z: np.ndarray, placards: bool) -> np.ndarray:
         _, eq, ineq = cache.at(z)
         missed = np.concatenate([eq, np.minimum(ineq, 0.0) * placards])
-        if within is not None and np.all(np.abs(missed) <= within) and (
-                placards or np.all(np.asarray(ineq) >= -within)):
+        if within is not None and np.all(np.abs(missed) <= within):
             raise _RestoredError(z.copy())
         return missed
 
@@ -250,7 +249,13 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
                               method="trf", x_scale="jac", max_nfev=RESTORE_EVALUATIONS,
                               args=(placards,)).x
         except _RestoredError as restored:
-            return restored.z
+            # What this pass restores is met: done if the placards are too, else the
+            # placards' pass goes on from here (the target-only pass run on to a cost of
+            # ~1e-20 beside a violated placard was ~60 flights a solve the placards' pass
+            # then moved away from).
+            z = restored.z
+            if placards or np.all(np.asarray(cache.at(z)[2]) >= -within):
+                return z
     return z
 
 
@@ -271,19 +276,23 @@ def closest_to_feasible(nlp: TrajectoryNLP, settings: OptimizerSettings, x: np.n
 
 def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
                   progress: ProgressCallback | None = None,
-                  restore: bool = False, restore_within: float | None = None
-                  ) -> OptimizationResult:
+                  restore: bool = False, restore_within: float | None = None,
+                  initial: Evaluation | None = None) -> OptimizationResult:
     """One local optimisation from the NLP's start: maximise the propellant margin subject
     to the target and placards. With ``restore``, a start that misses the target by more
     than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``, to
-    within ``restore_within`` tolerances when given)."""
+    within ``restore_within`` tolerances when given). ``initial``: the start's flight
+    (``nlp.evaluate`` of ``nlp.full_x(nlp.scaled_start())``) when the caller has flown it
+    already (it is not flown again)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
     start = time.perf_counter()
     cache = _Cache(nlp, settings)
     free = nlp.free
-    z0 = nlp.x_initial[free] / nlp.scale[free]
+    z0 = nlp.scaled_start()
     bounds = Bounds(nlp.lower[free] / nlp.scale[free], nlp.upper[free] / nlp.scale[free])
+    if initial is not None:
+        cache.z, cache.evaluation, cache.values = z0.copy(), initial, cache._scaled(initial)
     cache.at(z0)
     initial = cache.evaluation
     assert initial is not None
