@@ -6,8 +6,10 @@ import sys
 
 import numpy as np
 from numba import njit, types
-from numba.core.caching import Cache
+from numba.core.caching import Cache, FunctionCache
+from numba.core.codegen import CPUCodeLibrary
 from numba.core.cpu import CPUContext
+from numba.core.dispatcher import Dispatcher
 from numba.core.registry import CPUDispatcher
 from numba.core.runtime import nrt
 
@@ -46,6 +48,72 @@ def _load_overload_without_refresh(cache: Cache, sig: object, target_context: CP
 
 
 Cache.load_overload = _load_overload_without_refresh  # type: ignore[method-assign]
+
+
+class _CacheOnFirstUse:
+    """A compiled function's numba cache, made when the function is first compiled or
+    loaded rather than when it is defined: numba's makes its folder and probes it with a
+    file for each of the package's ~140 compiled functions at import, while a command
+    loads a handful (``simulate``: 8)."""
+
+    __slots__ = ("_py_func", "_cache")
+
+    def __init__(self, py_func: object) -> None:
+        self._py_func = py_func
+        self._cache: FunctionCache | None = None
+
+    def __getattr__(self, name: str) -> object:
+        if self._cache is None:
+            self._cache = FunctionCache(self._py_func)
+        return getattr(self._cache, name)
+
+
+def _enable_caching_on_first_use(dispatcher: Dispatcher) -> None:
+    dispatcher._cache = _CacheOnFirstUse(dispatcher.py_func)
+
+
+Dispatcher.enable_caching = _enable_caching_on_first_use  # type: ignore[method-assign]
+
+
+# Numba links the machine code of every function a function calls into that function's
+# module and optimises the whole module again, to let LLVM inline across them. For the
+# functions run once a flight, a phase or an event (the propagator's entry, its phase loop,
+# the location of an event) that inlining buys nothing at run time, while optimising
+# everything linked beneath them again was ~6 s of a first run's ~55 s CPU. Their libraries
+# (numba names a library after its function's qualified name) are optimised alone, as
+# fully as any, and linked after.
+COLD_LIBRARIES: set[str] = set()
+_finalize = CPUCodeLibrary.finalize
+_optimize_final_module = CPUCodeLibrary._optimize_final_module
+
+
+def _finalize_cold_alone(library: CPUCodeLibrary) -> None:
+    if library.name in COLD_LIBRARIES and not getattr(library, "_optimised_alone", False):
+        linking = library._linking_libraries
+        library._linking_libraries = []
+        try:
+            library._optimize_final_module()  # the function's own module, before the links
+        finally:
+            library._linking_libraries = linking
+        library._optimised_alone = True
+    _finalize(library)
+
+
+def _optimize_final_module_once(library: CPUCodeLibrary) -> None:
+    if not getattr(library, "_optimised_alone", False):
+        _optimize_final_module(library)
+
+
+CPUCodeLibrary.finalize = _finalize_cold_alone  # type: ignore[method-assign]
+CPUCodeLibrary._optimize_final_module = _optimize_final_module_once  # type: ignore[method-assign]
+
+
+def cold(dispatcher):
+    """Mark a compiled function run once a flight, a phase or an event: its module is optimised
+    before the functions it calls are linked into it, not again with them (see
+    :data:`COLD_LIBRARIES`). Returns the dispatcher."""
+    COLD_LIBRARIES.add(dispatcher.py_func.__qualname__)
+    return dispatcher
 
 
 @njit(cache=True, inline="always")

@@ -11,6 +11,7 @@ single flight, a binding that writes something other than what the file compiles
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,7 @@ from numba import njit
 
 from launchtool.config.wind import WindProfile
 from launchtool.dynamics import channels
-from launchtool.numerics import HOT_OPTIONS, HotDispatcher
+from launchtool.numerics import HOT_OPTIONS, HotDispatcher, cold
 from launchtool.optimize.variables import CaseBuilder, bind_variables, steering_document
 from launchtool.simulation import propagator
 from launchtool.simulation.batch import propagate_cases
@@ -203,6 +204,78 @@ def test_hot_functions_compile_once_for_boolean_constants() -> None:
     assert _call_with_boolean_constants(2.0) == 0.0
     assert [str(s) for s in _chosen_hot.signatures] == ["(float64, bool)"]
     assert len(_chosen_njit.signatures) == 2, "the control compiled once: the check is blind"
+
+
+@njit
+def _leaf(x: float) -> float:
+    return 2.0 * x + 1.0
+
+
+@njit
+def _linked_cold(x: float) -> float:
+    return _leaf(x) - _leaf(-x)
+
+
+@njit
+def _linked_warm(x: float) -> float:
+    return _leaf(x) - _leaf(-x)
+
+
+cold(_linked_cold)
+
+
+def _calls_in(dispatcher, callee: str) -> int:
+    """Calls to ``callee`` in the body of ``dispatcher``'s own compiled function (not its
+    Python wrapper)."""
+    own = dispatcher.py_func.__qualname__
+    calls, inside = 0, False
+    for line in dispatcher.inspect_llvm(dispatcher.signatures[0]).splitlines():
+        if line.startswith("define "):
+            name = line.split("@", 1)[1].split("(", 1)[0]
+            inside = own in name and not name.startswith("_ZN7cpython")
+        elif inside and " call " in line and callee in line:
+            calls += 1
+    return calls
+
+
+def test_a_cold_function_is_optimised_before_its_callees_are_linked() -> None:
+    """numerics.cold: the module of a function marked cold is optimised alone, so LLVM does
+    not inline the functions linked into it afterwards (the call stays), where numba's own
+    finalisation (the control, the same source unmarked) inlines the small callee. Both
+    give the same answer."""
+    assert _linked_cold(1.5) == _linked_warm(1.5) == 6.0
+    assert _calls_in(_linked_cold, "_leaf") == 2
+    assert _calls_in(_linked_warm, "_leaf") == 0, "the control kept its calls: the check is blind"
+
+
+def test_compiled_functions_make_their_cache_when_first_used() -> None:
+    """numerics: every cached compiled function of the package makes its numba cache (a
+    folder probed with a file) when first compiled or loaded, not at import; the cache then
+    works as numba's (a second dispatcher of the same function loads the first's code)."""
+    from numba.core.caching import FunctionCache
+    from numba.core.dispatcher import Dispatcher
+
+    import launchtool.dispersions.worker  # noqa: F401  (imports the compiled core)
+    import launchtool.numerics as numerics
+
+    compiled = [(module.__name__, name, value) for module in list(sys.modules.values())
+                if getattr(module, "__name__", "").startswith("launchtool.")
+                for name, value in vars(module).items() if isinstance(value, Dispatcher)]
+    assert len(compiled) > 100
+    eager = [f"{module}.{name}" for module, name, value in compiled
+             if isinstance(value._cache, FunctionCache)]
+    assert not eager, f"cache made at import: {eager}"
+
+    def cubed(x: float) -> float:
+        return x * x * x
+
+    first = njit(cache=True)(cubed)
+    assert isinstance(first._cache, numerics._CacheOnFirstUse) and first._cache._cache is None
+    assert first(2.0) == 8.0
+    assert isinstance(first._cache._cache, FunctionCache)
+    again = njit(cache=True)(cubed)
+    assert again(3.0) == 27.0
+    assert again.stats.cache_hits, "the deferred cache did not load what it saved"
 
 
 def test_only_a_mission_with_a_guided_phase_carries_the_guidance() -> None:
