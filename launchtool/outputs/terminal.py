@@ -24,7 +24,6 @@ from collections.abc import Callable
 from typing import Any
 
 import typer
-from rich.console import Console
 
 # What a first compile costs here, per compiled core (the point-mass models share one; the
 # 6DOF's rigid body is the other): 49 s and 48 s on this project's 2-core machine, measured
@@ -59,9 +58,24 @@ class Terminal:
 
     def __init__(self) -> None:
         self.verbosity = Verbosity.NORMAL
-        # stderr is looked up at each print: a test runner may swap it between commands.
-        self.console = Console(stderr=True, highlight=False, soft_wrap=True)
+        self._console: Any = None
         self._watcher: Any = None
+
+    @property
+    def console(self) -> Any:
+        """The rich console of the progress lines (stderr), made when first printed to:
+        a command that prints no progress (``simulate`` with its code cached) does not
+        import rich."""
+        if self._console is None:
+            from rich.console import Console
+
+            # stderr is looked up at each print: a test runner may swap it between commands.
+            self._console = Console(stderr=True, highlight=False, soft_wrap=True)
+        return self._console
+
+    @console.setter
+    def console(self, console: Any) -> None:
+        self._console = console
 
     def begin(self, verbosity: Verbosity) -> None:
         """Start a command at ``verbosity``."""

@@ -175,7 +175,9 @@ def test_simulate_imports_neither_scipy_special_nor_linalg(tmp_path: Path) -> No
     """`simulate` of the sample mission imports neither scipy.special nor scipy.linalg (a
     sixth of its start-up): scipy.special only where a wind model's percentile needs it,
     numba's BLAS probe skipped (launchtool/numerics.py). Compiled code still finds BLAS
-    afterwards. (Numba's import reads scipy's version: the package itself is loaded.)"""
+    afterwards. (Numba's import reads scipy's version: the package itself is loaded.) Nor,
+    printing no progress line (--quiet), rich (outputs.terminal makes its console when
+    first printed to)."""
     script = "\n".join([
         "import sys",
         "from launchtool.cli import main",
@@ -186,7 +188,7 @@ def test_simulate_imports_neither_scipy_special_nor_linalg(tmp_path: Path) -> No
         "except SystemExit as done:",
         "    assert not done.code, done.code",
         "print(sorted(name for name in sys.modules if name.startswith(('scipy.special',"
-        " 'scipy.linalg'))))",
+        " 'scipy.linalg', 'rich'))))",
         "import numpy as np",
         "from numba import njit",
         "print(njit(lambda a, b: np.dot(a, b))(np.arange(3.0), np.ones(3)))",
