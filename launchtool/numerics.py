@@ -76,12 +76,13 @@ Dispatcher.enable_caching = _enable_caching_on_first_use  # type: ignore[method-
 
 
 # Numba links the machine code of every function a function calls into that function's
-# module and optimises the whole module again, to let LLVM inline across them. For the
-# functions run once a flight, a phase or an event (the propagator's entry, its phase loop,
-# the location of an event) that inlining buys nothing at run time, while optimising
-# everything linked beneath them again was ~6 s of a first run's ~55 s CPU. Their libraries
-# (numba names a library after its function's qualified name) are optimised alone, as
-# fully as any, and linked after.
+# module and optimises the whole module again, to let LLVM inline across them. For a
+# function run once a flight (the propagator's entry, whose one call is the phase loop) that
+# inlining buys nothing at run time, while optimising the whole core linked beneath it
+# again was ~2.2 s of a first run's ~55 s CPU. (Lower down it may buy: the records pass
+# flattened into hundreds of arguments, which an inlined call does not copy.) Such a
+# library (numba names a library after its function's qualified name) is optimised alone,
+# as fully as any, and linked after.
 COLD_LIBRARIES: set[str] = set()
 _finalize = CPUCodeLibrary.finalize
 _optimize_final_module = CPUCodeLibrary._optimize_final_module
@@ -109,7 +110,7 @@ CPUCodeLibrary._optimize_final_module = _optimize_final_module_once  # type: ign
 
 
 def cold(dispatcher):
-    """Mark a compiled function run once a flight, a phase or an event: its module is optimised
+    """Mark a compiled function run once a flight: its module is optimised
     before the functions it calls are linked into it, not again with them (see
     :data:`COLD_LIBRARIES`). Returns the dispatcher."""
     COLD_LIBRARIES.add(dispatcher.py_func.__qualname__)

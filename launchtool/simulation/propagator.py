@@ -275,7 +275,6 @@ def dynamics_of(problem) -> Dynamics:
                     problem.rigid_body, problem.events)
 
 
-@cold
 @njit(cache=True)
 def phase_model(problem, p: int) -> PhaseModel:
     """Phase ``p`` as the scalars the equations of motion read."""
@@ -489,7 +488,6 @@ def _shift_values(g: np.ndarray):
         g[i, 0] = g[i, 1]
 
 
-@cold
 @hot
 def _earliest_crossing(dyn, end, phase, events, g, t, h, ps, ws):
     """Of the watched events that crossed inside the step ``[t, t + h]`` (its ends and
@@ -576,7 +574,6 @@ def _fire(dyn: Dynamics, i: int, t: float, aux: np.ndarray, events: np.ndarray,
             ps[PS_IGNITION + e] = t
 
 
-@cold
 @hot
 def _fire_due(dyn, phase, t, y, ps, events, rule, aux, t_end):
     """Fire every known-time event due by ``t_end`` (a phase's end, or its start),
@@ -1257,7 +1254,6 @@ def _hermite(y_a, f_a, y_b, f_b, h, s, out):
         out[i] = h00 * y_a[i] + h10 * f_a[i] + h01 * y_b[i] + h11 * f_b[i]
 
 
-@cold
 @hot
 def _locate_in_step(dyn, end, phase, t, h, g_a, g_b, ps, ws):
     """Root of the event function inside the step ``[t, t + h]`` from its own data: Illinois
@@ -1378,7 +1374,6 @@ def _march_to_event(dyn, end, phase, t, y, limit, coarse, ps, ws, events, g, rul
     return False, tau, 0.0, STATUS_RUNNING
 
 
-@cold
 @hot
 def _land_on_event(dyn, end, phase, t0, length, rate, back_s, ahead_s, ps, ws, y_end, rec,
                    row):
@@ -1777,7 +1772,6 @@ def _flight_status(status, integration_status, phase_status, kind):
     return status, False
 
 
-@cold
 @hot
 def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_times,
                 phase_ps, summary):

@@ -32,9 +32,8 @@ UNFLOWN_IN_3DOF = (
     ("launchtool.guidance.peg", "engage"),
     ("launchtool.guidance.peg", "peg_cycle"),
 )
-#: numerics.cold functions (their modules optimised before the callees are linked) and a
-#: hot one that is not (the control).
-COLD_FUNCTIONS = ("propagate", "_fly_phases")
+#: numerics.cold functions (their modules optimised before the callees are linked).
+COLD_FUNCTIONS = ("propagate",)
 
 
 def compiled_core() -> dict | None:
@@ -96,8 +95,8 @@ def test_hot_path_is_compiled_without_reference_counting(core: dict) -> None:
 @pytest.mark.slow  # shares the compile above
 def test_a_3dof_flight_compiles_only_what_it_flies(core: dict) -> None:
     """A 3DOF flight of a mission without a guided phase compiles none of the 6DOF's or the
-    guidance's functions; the propagator's entry and phase loop are optimised before their
-    callees are linked (numerics.cold), the integrator as numba does (the control)."""
+    guidance's functions; the propagator's entry is optimised before its callees are linked
+    (numerics.cold), the integrator as numba does (the control)."""
     assert core["unflown_compiled"] == []
     alone = core["optimised_alone"]
     for name in COLD_FUNCTIONS:
