@@ -108,7 +108,7 @@ from launchtool.guidance.phase_start import (
     PS_THETA,
 )
 from launchtool.guidance.steering import LAW_GUIDED, law_of
-from launchtool.numerics import HOT_OPTIONS, copy_into, hot
+from launchtool.numerics import HOT_OPTIONS, cold, copy_into, hot
 from launchtool.simulation.phases import (
     END_ALTITUDE,
     END_ALTITUDE_ABOVE,
@@ -1815,6 +1815,7 @@ def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_t
     return status, t, row
 
 
+@cold
 @njit(cache=True)
 def propagate(problem, y0, t0, first_phase, ign0, events, steps_out, phase_times, phase_ps,
               summary, rec_t, rec_y, rec_aux, rec_phase):
