@@ -59,7 +59,7 @@ def compile_core(first: str = "point_mass") -> None:
     Each piece is compiled under a lock of its own beside the cache: of two test workers
     that start with different pieces, each compiles its own while the other does the other
     one, then waits for the other's and loads it, instead of both compiling both."""
-    from launchtool.numba_cache import exclusive
+    from launchtool.numerics import exclusive
 
     cache = Path(os.environ["NUMBA_CACHE_DIR"])  # set by launchtool's import, above
     cache.mkdir(parents=True, exist_ok=True)
@@ -71,7 +71,7 @@ def compile_core(first: str = "point_mass") -> None:
 def pytest_sessionstart(session: pytest.Session) -> None:
     """A parallel test worker (make test) compiles the core before its first test, in its
     own process: the commands its tests start then load it from the cache, which the
-    workers share (numba's cache is safe for writers at once: launchtool/numba_cache.py,
+    workers share (numba's cache is safe for writers at once: launchtool/numerics.py,
     so what one worker or its commands compile the other loads). Odd workers start with
     the 6DOF, even ones with the point-mass models (:func:`compile_core`)."""
     worker = os.environ.get("PYTEST_XDIST_WORKER")

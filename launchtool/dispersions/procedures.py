@@ -55,14 +55,11 @@ from launchtool.dispersions.statistics import (
 from launchtool.errors import InputError
 from launchtool.optimize.driver import OptimizationResult, solve_locally
 from launchtool.optimize.upper_stage import (
-    NeighbouringOptimum,
     UpperStageStart,
     feasible,
     first_open_phase,
-    neighbouring_optimum,
     replan_by_continuation,
     upper_stage_nlp,
-    upper_stage_nlp_from,
     with_guided_upper_stage,
 )
 from launchtool.outputs.reports import fmt, markdown_table
@@ -70,9 +67,6 @@ from launchtool.simulation.problem import Problem, compile_mission
 from launchtool.simulation.results import Status
 from launchtool.simulation.run import Trajectory, fly
 
-# A re-plan from the neighbouring optimum's first guess that keeps this much less than the
-# optimum it predicted has found another local optimum: the continuation is tried too.
-PREDICTION_SHORTFALL_KG = 100.0
 TO_TARGET = SuccessRule("inserted with propellant left and every target condition within "
                         "tolerance", requires_target=True)
 
@@ -313,22 +307,10 @@ class Retarget(Procedure):
         # Where the undispersed plan hands over: the plan's values are its upper stage's
         # optimum there, the known end of every sample's continuation.
         self.plan_start: UpperStageStart | None = None
-        # The optimum's first-order change with the hand-over from there, once per set:
-        # each sample's re-plan starts from its neighbouring optimum (None: the plan's
-        # values).
-        self.neighbour: NeighbouringOptimum | None = None
         nominal = self.fly_plan(None)
         if np.any(nominal.history["phase"] == self.handover_phase):
             self.plan_start = UpperStageStart.of(nominal, self.handover_phase,
                                                  self.upper_problem)
-            plan_nlp, bindings = upper_stage_nlp_from(
-                self.upper_problem, self.upper_info, self.plan_start, self.handover_phase, {})
-            self.plan_x = plan_nlp.x_initial
-            self.paths = [b.binding.path for b in bindings]
-            self.plan_bounds = (plan_nlp.lower, plan_nlp.upper)
-            self.neighbour = neighbouring_optimum(
-                self.upper_problem, self.upper_info, self.handover_phase, self.plan_start,
-                self.plan_x, self.settings)
 
     def fly(self, values: np.ndarray | None, index: int | None = None,
             record: Record = True) -> SampleFlight:
@@ -344,19 +326,15 @@ class Retarget(Procedure):
 
     def _retarget(self, values: np.ndarray | None, flight: Trajectory, result: SampleResult
                   ) -> RetargetResult:
-        """Re-solve the upper stage from this sample's hand-over (its own vehicle): from
-        its neighbouring optimum (the plan's values when there is none), and, when that
-        does not converge with propellant left (or that start does not even cut off
-        there), by continuation from the plan's own hand-over (the better of the two
-        re-plans that hold the placards, else one that meets the target beyond them)."""
+        """Re-solve the upper stage from this sample's hand-over (its own vehicle): warm-
+        started from the plan's values, and, when that does not converge with propellant
+        left (or that start does not even cut off there), by continuation from the plan's
+        own hand-over (the better of the two re-plans that hold the placards, else one that
+        meets the target beyond them)."""
         upper = self.upper_problem if values is None else apply_inputs(
             self.upper_problem, self.upper_info, self.upper_inputs, values)
         start = UpperStageStart.of(flight, self.handover_phase, upper)
-        guess: dict[str, float] = {}
-        if self.neighbour is not None:
-            first = np.clip(self.neighbour.guess(start), *self.plan_bounds)
-            guess = {path: float(value) for path, value in zip(self.paths, first, strict=True)}
-        nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, guess)
+        nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, {})
         solved: OptimizationResult | None = None
         iterations, held = 0, True
         # From a start that does not even cut off (it dives back into the air and
@@ -369,13 +347,10 @@ class Retarget(Procedure):
         if not skipped:
             solved = solve_locally(nlp, self.settings, initial=initial)
             iterations = solved.iterations
-        # A re-plan from the first guess well short of the margin it predicted has found
-        # another local optimum: the continuation may find the predicted one.
-        short = bool(guess) and solved is not None and self._short_of_prediction(solved, start)
-        if self.plan_start is not None and (short or not (
-                solved is not None and feasible(solved) and solved.evaluation.margin_kg >= 0.0)):
+        if self.plan_start is not None and not (solved is not None and feasible(solved)
+                                                and solved.evaluation.margin_kg >= 0.0):
             replan = replan_by_continuation(
-                upper, self.upper_info, self.handover_phase, self.plan_start, self.plan_x,
+                upper, self.upper_info, self.handover_phase, self.plan_start, nlp.x_initial,
                 start, self.settings, nlp.counters)
             if replan is not None:
                 iterations += replan.iterations
@@ -405,15 +380,6 @@ class Retarget(Procedure):
                        target_met=(target_met(evaluation.conditions, self.info.mission.target)
                                    and not margin < 0.0),
                        placards_held=held)
-
-    def _short_of_prediction(self, solved: OptimizationResult, start: UpperStageStart
-                             ) -> bool:
-        """A re-plan from the first guess that converged with propellant left, but short of
-        the neighbouring optimum's predicted margin by more than PREDICTION_SHORTFALL_KG."""
-        assert self.neighbour is not None
-        return (feasible(solved) and solved.evaluation.margin_kg >= 0.0
-                and solved.evaluation.margin_kg
-                < self.neighbour.margin_kg(start) - PREDICTION_SHORTFALL_KG)
 
     def report_blocks(self, table: Table) -> dict[str, Any]:
         """How many re-plans met the target only beyond a placard."""

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import re
 
+import numba
+
 from launchtool.simulation import propagator
 from launchtool.simulation.run import fly, prepare
 from tests.unit.test_compiled_core import HEAVY
@@ -48,8 +50,10 @@ def linked_definitions() -> dict[str, list[str]]:
     module linked into that flight's ``propagate``."""
     problem, info, _ = prepare(HEAVY)
     fly(problem, info, record=False)  # compiles (or loads) every specialisation
+    # This process may have flown other models too (another propagate each): this one's.
     modules = [str(propagator.propagate.overloads[signature].library._shared_module)
-               for signature in propagator.propagate.signatures]
+               for signature in propagator.propagate.signatures
+               if signature[0] == numba.typeof(problem)]
     assert modules, "no compiled propagate"
     bodies: dict[str, list[str]] = {}
     for module in modules:

@@ -1,4 +1,4 @@
-"""Numba's cache written by several processes at once (launchtool/numba_cache.py): every
+"""Numba's cache written by several processes at once (launchtool/numerics.py): every
 signature loads its own machine code, and no writer loses another's entry."""
 
 from __future__ import annotations

@@ -117,15 +117,13 @@ def test_a_success_rule_may_require_a_procedure_column() -> None:
 
 def test_an_impacting_plan_value_start_goes_to_the_continuation_first(retarget, monkeypatch
                                                                        ) -> None:
-    """Started from the plan's values (no neighbouring optimum), sample 0's start
-    impacts: the warm-started solve (which fails from there) is never flown, the
-    continuation alone re-plans it. Sample 1's start cuts off and the warm start
-    converges: one solve, no continuation."""
+    """Sample 0's plan-value start impacts: the warm-started solve (which fails from
+    there) is never flown, the continuation alone re-plans it. Sample 1's start cuts off
+    and the warm start converges: one solve, no continuation."""
     import launchtool.dispersions.procedures as procedures
     from launchtool.simulation.results import Status
 
     procedure, draws = retarget
-    monkeypatch.setattr(procedure, "neighbour", None)
     warm, continued = [], []
     solve, replan = procedures.solve_locally, procedures.replan_by_continuation
     monkeypatch.setattr(procedures, "solve_locally",
@@ -138,59 +136,3 @@ def test_an_impacting_plan_value_start_goes_to_the_continuation_first(retarget, 
     result = procedure.fly(_values(draws, 1), 1).result
     assert result.status == Status.INSERTED and result.placards_held is True
     assert (warm, continued) == ([1], [1])
-
-
-def test_the_neighbouring_optimum_is_nearer_a_sample_optimum_than_the_plan(retarget
-                                                                           ) -> None:
-    """At the plan's own hand-over the first guess is the optimum re-solved there (within
-    the solve's tolerance of the plan's values). For sample 0 (a low hand-over, whose
-    plan-value start impacts) it is a start that cuts off, nearer the sample's own optimum
-    (scaled variables) than the plan's values are; the solve from it converges."""
-    from launchtool.dispersions.inputs import apply_inputs
-    from launchtool.optimize.driver import solve_locally
-    from launchtool.optimize.upper_stage import UpperStageStart, feasible, upper_stage_nlp
-
-    procedure, draws = retarget
-    neighbour, known = procedure.neighbour, procedure.plan_start
-    assert neighbour is not None and known is not None
-    assert np.array_equal(neighbour.guess(known), neighbour.x_known)
-    assert np.allclose(neighbour.x_known, procedure.plan_x, rtol=1e-3, atol=1e-4)
-    values = _values(draws, 0)
-    flight = procedure.fly_plan(values)
-    upper = apply_inputs(procedure.upper_problem, procedure.upper_info,
-                         procedure.upper_inputs, values)
-    guess = neighbour.guess(UpperStageStart.of(flight, procedure.handover_phase, upper))
-    nlp, _ = upper_stage_nlp(upper, procedure.upper_info, flight,
-                                    procedure.handover_phase,
-                                    dict(zip(procedure.paths, guess, strict=True)))
-    assert nlp.evaluate(nlp.x_initial[None])[0].status.cut_off
-    solved = solve_locally(nlp, procedure.settings)
-    assert feasible(solved) and solved.evaluation.margin_kg > 0.0
-    missed = np.linalg.norm((guess - solved.x) / nlp.scale)
-    assert missed < np.linalg.norm((procedure.plan_x - solved.x) / nlp.scale)
-
-
-def test_a_low_hand_over_converges_from_its_neighbouring_optimum(retarget, monkeypatch
-                                                                 ) -> None:
-    """Sample 0 (whose plan-value start impacts) converges in one warm-started solve from
-    its neighbouring optimum, no continuation, on the optimum the continuation reaches
-    from the plan's values (the same margin within 1 g)."""
-    import launchtool.dispersions.procedures as procedures
-    from launchtool.simulation.results import Status
-
-    procedure, draws = retarget
-    warm, continued = [], []
-    solve, replan = procedures.solve_locally, procedures.replan_by_continuation
-    monkeypatch.setattr(procedures, "solve_locally",
-                        lambda *a, **k: warm.append(1) or solve(*a, **k))
-    monkeypatch.setattr(procedures, "replan_by_continuation",
-                        lambda *a, **k: continued.append(1) or replan(*a, **k))
-    direct = procedure.fly(_values(draws, 0), 0).result
-    assert (warm, continued) == ([1], [])
-    assert direct.status == Status.INSERTED and direct.placards_held is True
-    monkeypatch.setattr(procedure, "neighbour", None)
-    continuation = procedure.fly(_values(draws, 0), 0).result
-    assert continued == [1]
-    assert direct.propellant_margin_kg == pytest.approx(continuation.propellant_margin_kg,
-                                                        abs=1e-3)
-    assert direct.trajectories < 0.5 * continuation.trajectories
