@@ -109,10 +109,13 @@ import os, sys, time
 from pathlib import Path
 from launchtool.outputs.folder_lock import folder_lock
 with folder_lock(Path(sys.argv[1]), "dispersions"):
+    started, start = os.pipe()
     child = os.fork()
-    if child == 0:
+    if child == 0:  # the after-fork hooks have run once os.fork returns here
+        os.write(start, b"1")
         time.sleep(60)
         os._exit(0)
+    os.read(started, 1)  # the child runs: killing this process now cannot outrun its hook
     print(child, flush=True)
     time.sleep(60)
 """
