@@ -121,6 +121,8 @@ class _CacheOnFirstUse:
         self._cache: FunctionCache | None = None
 
     def __getattr__(self, name: str) -> object:
+        if name in self.__slots__:  # unset (a copy or unpickle before __init__): no recursion
+            raise AttributeError(name)
         if self._cache is None:
             self._cache = FunctionCache(self._py_func)
         return getattr(self._cache, name)
@@ -167,7 +169,7 @@ CPUCodeLibrary.finalize = _finalize_cold_alone  # type: ignore[method-assign]
 CPUCodeLibrary._optimize_final_module = _optimize_final_module_once  # type: ignore[method-assign]
 
 
-def cold(dispatcher):
+def cold(dispatcher: Dispatcher) -> Dispatcher:
     """Mark a compiled function run once a flight: its module is optimised
     before the functions it calls are linked into it, not again with them (see
     :data:`COLD_LIBRARIES`). Returns the dispatcher."""
