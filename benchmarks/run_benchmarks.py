@@ -357,10 +357,10 @@ def bench_performance(figures: dict[str, float], full: bool) -> None:
 
 def bench_dispersions_dask(figures: dict[str, float], plan_dir: Path, full: bool) -> None:
     """The Dask path (`--scheduler`) on 2 local workers against the local pool's 2 workers
-    on the same 2000 open-loop samples, counted from fan-out (the pool's processes start and
-    import there, and so does a fresh cluster's set-up of its workers): on a running
-    cluster (started here, as a cluster is before the runs it serves) and with `local:2`,
-    which starts its cluster in the run (medians of alternating runs); the workers' idle
+    on the same 2000 open-loop samples, counted from fan-out (the client's connection, the
+    job's plugin set up on each worker, the chunks): on a running cluster (started here, as
+    a cluster is before the runs it serves, its workers with launchtool's preload) and with
+    `local:2`, which starts its cluster in the run (medians of alternating runs); the workers' idle
     share between tasks (Dask's task stream); the 100,000-sample open-loop set (wall time,
     rate, peak memory of every process, file size); the size --histories adds per sample."""
     from distributed import Client, LocalCluster, get_task_stream
@@ -370,8 +370,10 @@ def bench_dispersions_dask(figures: dict[str, float], plan_dir: Path, full: bool
     idle = []
     for _ in range(DASK_RUNS):
         rates["pool"].append(_dispersions(plan_dir, *open_loop)["samples_per_s"])
-        with LocalCluster(n_workers=2, threads_per_worker=1,
-                          dashboard_address=None) as cluster, \
+        # Started as docs/dispersions.md tells a user to start a cluster's workers: with
+        # launchtool's preload, which loads the compiled flight as each worker starts.
+        with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None,
+                          preload=["launchtool.dispersions.preload"]) as cluster, \
                 Client(cluster) as client, get_task_stream(client) as stream:
             rates["dask"].append(_dispersions(
                 plan_dir, *open_loop,

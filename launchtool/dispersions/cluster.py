@@ -2,13 +2,16 @@
 
 What ships to the workers is one worker plugin holding the pickled flyer
 (``launchtool.dispersions.worker``): the validated models, the compiled problem records and
-the wind set's profiles; the workers read no input file. Each worker, when the plugin is
-set up (at registration, or when a restarted worker joins), points numba at a cache folder
-of its own under its Dask scratch folder (seeded with a copy of the host's launchtool cache,
-so a warm host compiles nothing, and a cold one compiles into that worker's folder alone:
-no two processes write one cache), unpickles the flyer and warms it once. Each task is
-then ``fly_chunk`` of one chunk of sample indices, the same call as in the local pool, and
-its table comes back to the client, which commits it (``ChunkStore``) as for every
+the wind set's profiles; the workers read no input file. A worker started with launchtool's
+preload (``launchtool.dispersions.preload``, as ``local:N`` starts its workers and as the
+docs tell a user to start theirs) has imported the flyer's modules and loaded the compiled
+flight from the machine's numba cache before any run; one started without it does that when
+the plugin is set up (at registration, or when a restarted worker joins). Either way the
+worker then unpickles the flyer and warms it once. The workers share the machine's numba
+cache with every other launchtool process: its writers may run at once
+(``launchtool.numerics``), so a cold host's workers compile into it side by side. Each task
+is then ``fly_chunk`` of one chunk of sample indices, the same call as in the local pool,
+and its table comes back to the client, which commits it (``ChunkStore``) as for every
 executor. A worker killed mid-run loses the chunk it was flying; the scheduler runs that
 chunk again elsewhere, and the numbers do not change (sample i depends on i alone).
 """
@@ -19,18 +22,15 @@ import asyncio
 import contextlib
 import importlib.util
 import logging
-import os
-import shutil
 import signal
-import sys
 from collections.abc import Callable, Iterator
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from distributed import Client, KilledWorker, LocalCluster, WorkerPlugin, as_completed, get_worker
 
 from launchtool import source_digest
+from launchtool.dispersions.preload import prepare_worker_process
 from launchtool.dispersions.scheduler import local_workers
 from launchtool.dispersions.worker import forget, payload_of, prepared
 from launchtool.errors import InputError, ResultError
@@ -40,11 +40,12 @@ if TYPE_CHECKING:
     from launchtool.dispersions.worker import ChunkFlyer
 
 CONNECT_TIMEOUT_S = 20  # a scheduler that does not answer within this is not there
-_OWN_CACHE: list[Path] = []  # this worker process's numba cache folder, once chosen
+PRELOAD = "launchtool.dispersions.preload"  # what a worker runs as it starts (see above)
 
 
 class FlyerPlugin(WorkerPlugin):
-    """Prepares a worker for one job: its own numba cache, the flyer unpickled and warm."""
+    """Prepares a worker for one job: the flyer unpickled and warm (and, on a worker started
+    without the preload, the preload's work first)."""
 
     def __init__(self, payload: bytes, digest: str):
         self.payload = payload
@@ -63,38 +64,17 @@ class FlyerPlugin(WorkerPlugin):
     async def setup(self, worker) -> None:
         """Run by each worker before its first task (also by one that joins later)."""
         self.check_source()
-        own_numba_cache(Path(worker.local_directory))
         # Off the event loop: a cold host compiles for a minute, and the worker must keep
         # answering the scheduler meanwhile.
-        await asyncio.get_running_loop().run_in_executor(None, prepared, self.payload,
-                                                         self.digest)
+        await asyncio.get_running_loop().run_in_executor(None, self._prepare)
+
+    def _prepare(self) -> None:
+        prepare_worker_process()  # done already on a worker started with the preload
+        prepared(self.payload, self.digest)
 
     def teardown(self, worker) -> None:
         """The job is over: drop its flyer from this (possibly long-lived) worker."""
         forget(self.digest)
-
-
-def own_numba_cache(scratch: Path) -> None:
-    """Point this process's numba cache at a folder of its own under ``scratch``, seeded
-    with the host's cache; one numba thread per process unless the worker's environment
-    says otherwise (the worker processes are the parallelism).
-
-    Must run before the compiled core is imported: numba fixes a function's cache folder
-    when the function is defined. Importing the plugin's module does not import it."""
-    if _OWN_CACHE:
-        return
-    shared = Path(os.environ["NUMBA_CACHE_DIR"])  # launchtool's keyed folder, or the user's
-    own = scratch / "numba" / shared.name
-    if shared.is_dir():  # numba renames each cache file into place: a copy reads whole files
-        shutil.copytree(shared, own, dirs_exist_ok=True)
-    own.mkdir(parents=True, exist_ok=True)
-    os.environ["NUMBA_CACHE_DIR"] = str(own)
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    if "numba" in sys.modules:  # imported by someone else: re-read the environment
-        import numba.core.config
-
-        numba.core.config.reload_config()
-    _OWN_CACHE.append(own)
 
 
 class QuietLocalWorker(WorkerPlugin):
@@ -127,7 +107,7 @@ def connect(scheduler: str) -> Iterator[Client]:
                 # Dask's business: the command says what matters in its own lines.
                 cluster = opened.enter_context(LocalCluster(
                     n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                    silence_logs=logging.ERROR))
+                    silence_logs=logging.ERROR, preload=[PRELOAD]))
                 client = opened.enter_context(Client(cluster))
                 client.register_plugin(QuietLocalWorker())
             else:
