@@ -23,10 +23,11 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from numba.core.dispatcher import Dispatcher
 
-# What a job's flyer unpickles into (every procedure: their modules register them), and
-# the compiled flight's entry points, called from Python by every flight.
-FLYER_MODULES = ("launchtool.dispersions.flight", "launchtool.dispersions.procedures",
-                 "launchtool.dispersions.flight_day", "launchtool.dispersions.availability")
+# What a job's plugin and its flyer unpickle into (every procedure: their modules register
+# them), and the compiled flight's entry points, called from Python by every flight.
+FLYER_MODULES = ("launchtool.dispersions.cluster", "launchtool.dispersions.flight",
+                 "launchtool.dispersions.procedures", "launchtool.dispersions.flight_day",
+                 "launchtool.dispersions.availability")
 ENTRY_POINTS = (("launchtool.simulation.propagator", "propagate"),
                 ("launchtool.environment.earth", "eci_to_ecef"),
                 ("launchtool.environment.earth", "geodetic_from_ecef"))

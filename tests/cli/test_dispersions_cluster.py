@@ -255,6 +255,60 @@ def test_a_run_whose_client_dies_resumes(plan, cluster, serial, tmp_path: Path) 
     _assert_same_rows(serial, _rows(out / "dispersions.h5"))
 
 
+def _worker_state() -> dict:
+    """What a worker process holds of launchtool (run on each worker; imports nothing): its
+    modules, the compiled flight's signatures and how each came (numba's cache hits and
+    misses), and the numba cache folder it reads."""
+    propagator = sys.modules.get("launchtool.simulation.propagator")
+    propagate = getattr(propagator, "propagate", None)
+    return {"modules": sorted(name for name in sys.modules if name.startswith("launchtool")),
+            "signatures": [] if propagate is None else sorted(map(str, propagate.overloads)),
+            "cache_hits": {} if propagate is None else {
+                str(k): n for k, n in propagate._cache_hits.items()},
+            "cache_misses": {} if propagate is None else {
+                str(k): n for k, n in propagate._cache_misses.items()},
+            "numba_cache": os.environ.get("NUMBA_CACHE_DIR")}
+
+
+@pytest.mark.slow
+def test_a_preloaded_worker_loads_the_flight_as_it_starts(plan, tmp_path: Path) -> None:
+    """Workers started with launchtool's preload hold the compiled flight, loaded from this
+    machine's numba cache, before any run; a run then imports, loads and compiles nothing
+    on them (its plugin only unpickles the job and flies its undispersed sample), and they
+    read the machine's cache where they stand, not a copy of it."""
+    from launchtool.dispersions.cluster import PRELOAD
+
+    arguments = [str(HEAVY), "--samples", "100", "--procedure", "open_loop", "--steering",
+                 str(plan)]
+    serial = run_cli_in_process("dispersions", *arguments, "--workers", "1", "--out",
+                                str(tmp_path / "serial"))  # this flight in the cache
+    assert serial.returncode == 0, serial.stderr
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None, preload=[PRELOAD]) as local, \
+            Client(local) as client:
+        before = client.run(_worker_state)
+        result = run_cli("dispersions", *arguments, "--scheduler", local.scheduler_address,
+                         "--out", str(tmp_path / "dask"))
+        assert result.returncode == 0, result.stderr
+        after = client.run(_worker_state)
+    assert len(before) == 2 and before.keys() == after.keys()
+    for address, state in before.items():
+        assert state["signatures"], "the preload loaded no compiled flight"
+        assert set(state["cache_hits"]) == set(state["signatures"])  # loaded, not compiled
+        assert not state["cache_misses"]
+        assert after[address] == state  # the run added no module, no signature, no load
+        assert state["numba_cache"] == os.environ["NUMBA_CACHE_DIR"]
+    assert _same_columns(tmp_path / "serial" / "dispersions.h5",
+                         tmp_path / "dask" / "dispersions.h5")
+
+
+def _same_columns(first: Path, second: Path) -> bool:
+    with h5py.File(first) as a, h5py.File(second) as b:
+        return a["samples"].keys() == b["samples"].keys() and all(
+            np.array_equal(a["samples"][name][:], b["samples"][name][:], equal_nan=True)
+            for name in a["samples"])
+
+
 def test_workers_need_no_input_file(plan, mission_copy: Path, tmp_path: Path) -> None:
     """The shipped flyer flies from its own bytes once the input files are gone."""
     inputs = load_inputs(mission_copy / "heavy_185km.yaml", plan, None)
