@@ -82,10 +82,15 @@ class ProcessExecutor:
     reaches them with their first chunk (a pickle in a temporary file, read once per
     process). :meth:`close` ends a pool that never ran.
 
-    Until the first chunk comes back from the pool (spawned processes still importing and
-    warming), this process, warm from preparing the job, flies chunks itself, the last ones
-    first; the pool is given QUEUED_PER_WORKER chunks a process until then, the rest once
-    it flies. A chunk's table is the same whoever flies it."""
+    A pool forked with the job's flyer flies from its first instant: every chunk is queued
+    at once, and this process only commits them. Otherwise, until the first chunk comes
+    back from the pool (spawned processes still importing and warming, or forked ones
+    unpickling the job), this process, warm from preparing the job, flies chunks itself,
+    the last ones first; the pool is given QUEUED_PER_WORKER chunks a process until then,
+    the rest once it flies. A chunk's table is the same whoever flies it.
+
+    Once every chunk is in, the processes are told to end and :meth:`run` returns without
+    waiting for them (their exit is not the chunks' time); :meth:`close` waits."""
 
     QUEUED_PER_WORKER = 2
 
@@ -93,7 +98,9 @@ class ProcessExecutor:
                  flyer: ChunkFlyer | None = None):
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
+        self._ending: list[multiprocessing.process.BaseProcess] = []  # told to end, not waited for
         self._flyer: ChunkFlyer | None = None  # what the pool's processes hold already
+        self._forked = False  # the pool's processes are forks of this one
         if flyer is not None:
             self._pool = self._start(flyer, warm=False)
             self._flyer = flyer
@@ -109,6 +116,7 @@ class ProcessExecutor:
             sys.stderr.flush()
             context = multiprocessing.get_context("fork")
             initargs: tuple = (None, None, flyer, warm)  # inherited, never pickled
+            self._forked = True
         else:
             context = multiprocessing.get_context("spawn")
             initargs = (*payload_of(flyer), None, True) if flyer is not None else (
@@ -121,10 +129,14 @@ class ProcessExecutor:
         return pool
 
     def close(self) -> None:
-        """End the pool's processes (a pool started ahead of a job that did not run)."""
+        """End the pool's processes (a pool started ahead of a job that did not run), or
+        wait for those of a finished run to end."""
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        for process in self._ending:
+            process.join()
+        self._ending = []
 
     def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
             ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
@@ -150,21 +162,28 @@ class ProcessExecutor:
                     k, indices = queue.popleft()
                     pending[pool.submit(task, *arguments, indices)] = k
 
+        finished = False
         try:
-            submit(self.QUEUED_PER_WORKER * self.workers)
-            while queue and not any(future.done() for future in pending):
-                # The pool still starts: this process flies the last chunk meanwhile.
-                k, indices = queue.pop()
-                yield k, flyer.fly_chunk(indices)
+            if not (self._forked and task is fly_inherited_chunk):  # the pool may still start
+                submit(self.QUEUED_PER_WORKER * self.workers)
+                while queue and not any(future.done() for future in pending):
+                    # The pool still starts: this process flies the last chunk meanwhile.
+                    k, indices = queue.pop()
+                    yield k, flyer.fly_chunk(indices)
             submit(len(chunks))  # the pool flies: every chunk left, queued at once
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
                     yield pending.pop(future), future.result()
+            finished = True
         finally:
-            # Interrupted or failed: drop the queued chunks instead of flying them all.
-            pool.shutdown(wait=True, cancel_futures=True)
-            if payload_path is not None:
+            if finished:  # every chunk in: the idle processes end on their own
+                # (the pool forgets its processes as it is shut down: kept to wait for)
+                self._ending = list((pool._processes or {}).values())
+                pool.shutdown(wait=False)
+            else:  # interrupted or failed: drop the queued chunks instead of flying them all
+                pool.shutdown(wait=True, cancel_futures=True)
+            if payload_path is not None:  # every process that flew has read it
                 os.unlink(payload_path)
 
 

@@ -370,12 +370,15 @@ def run_dispersions(inputs: DispersionInputs, settings: RunSettings, out_dir: Pa
             pool = 1 if scheduler is not None else local_workers(workers, len(todo))
             _log_estimate(log, sum(len(v) for v in todo.values()), job, pool, disk,
                           scheduler is not None)
-        start = time.perf_counter()  # fan-out: the workers' start (or set-up) is counted
+        # The samples' time: fan-out to the last chunk committed. A spawned pool's start and
+        # a Dask worker's set-up are in it; a forked pool started above, and the pool's
+        # processes end after it (close).
+        start = time.perf_counter()
         flown = fly_and_commit(job.flyer, executor, store, chunks, todo, progress)
         flown_s = time.perf_counter() - start
     finally:
         close = getattr(executor, "close", None)
-        if close is not None:  # a pool started ahead of a run that did not fly
+        if close is not None:  # the pool's processes ended (or a pool that did not fly)
             close()
     return DispersionRun(job, statistics, store.scalars(), digest,
                          time.perf_counter() - begin, flown_s, flown, store=store)

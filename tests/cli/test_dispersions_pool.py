@@ -81,13 +81,14 @@ def _logged_run(tmp_path: Path, *args: str) -> tuple[list[tuple[str, int]], int]
 @pytest.mark.slow
 def test_workers_given_the_plan_are_forked_warm(plan: Path, tmp_path: Path) -> None:
     """With --steering, the run warms the job once, in its own process, and its workers fly
-    chunks without warming or unpickling anything: they were forked from the warm job."""
+    every chunk without warming or unpickling anything: they were forked from the warm job,
+    so there is no start-up for the run to fly through, and it only commits the chunks."""
     events, parent = _logged_run(tmp_path, "--samples", "600", "--procedure", "open_loop",
                                  "--steering", str(plan))
     assert [e for e in events if e[0] != "chunk"] == [("warm", parent)]
     flown_by = Counter(pid for event, pid in events if event == "chunk")
     assert sum(flown_by.values()) == 12  # 600 samples in chunks of 50, each flown once
-    assert set(flown_by) - {parent}  # the workers flew (the run flies until they do)
+    assert flown_by and parent not in flown_by
 
 
 @pytest.mark.slow
