@@ -14,9 +14,8 @@ the retarget's NLP solves call LAPACK, whose multi-threaded kernels round differ
 the thread count, so the rows would otherwise depend on the machine's cores, and a Dask
 worker (whose nanny sets ``OPENBLAS_NUM_THREADS=1``) would not reproduce a serial run.
 
-This module imports nothing of the compiled core at import time: a Dask worker unpickles
-its plugin (``launchtool.dispersions.cluster``) before it has chosen its own numba cache
-folder, and numba fixes a function's cache folder when the function is defined.
+This module imports nothing of the compiled core at import time: a spawned pool process
+imports it first, and should start at once (see the pool's part below).
 """
 
 from __future__ import annotations
