@@ -284,7 +284,7 @@ def test_a_preloaded_worker_loads_the_flight_as_it_starts(plan, tmp_path: Path) 
                                 str(tmp_path / "serial"))  # this flight in the cache
     assert serial.returncode == 0, serial.stderr
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None, preload=[PRELOAD]) as local, \
+                      dashboard_address=":0", preload=[PRELOAD]) as local, \
             Client(local) as client:
         before = client.run(_worker_state)
         result = run_cli("dispersions", *arguments, "--scheduler", local.scheduler_address,
