@@ -133,6 +133,13 @@ class TrajectoryNLP:
         self._jettison_phase = next((p for p, phase in enumerate(mission.phases)
                                      if fairing in phase.jettison), None)
         self._insertion_names = insertion_residuals_names(self.target)
+        # What every flight's margin reads, found once: the final stage's elements and
+        # their load, the earlier liquid elements (the continuation's past-empty charge).
+        elements = info.vehicle.elements
+        self._final = list(final)
+        self._loaded_kg = float(sum(elements[e].propellant_mass_kg for e in final))
+        self._earlier_liquid = [e for e, element in enumerate(elements)
+                                if e not in set(final) and element.kind == "liquid"]
 
     def restarted(self, x_initial: np.ndarray) -> TrajectoryNLP:
         """The same NLP started from ``x_initial`` (physical units, all variables): step
@@ -166,33 +173,33 @@ class TrajectoryNLP:
         """Fly every row of ``xs`` (physical units, all variables)."""
         batch = self._run(xs)
         earth = self.info.mission.environment.earth
-        names = self.info.phase_names
+        names, event_names = self.info.phase_names, self.info.event_names
+        target, placards_set = self.target, self.placards
         jettison_event, jettison_phase = self._jettison_event, self._jettison_phase
+        # The phase records (a tuple of every phase) only where they are read: a
+        # phase-jettisoned fairing's heating, a failed flight's margin surrogate.
+        phases_always = jettison_event is None and jettison_phase is not None
         out = []
         for k in range(xs.shape[0]):
             status = batch.status(k)
-            # The phase records (a tuple of every phase) only where they are read: a
-            # phase-jettisoned fairing's heating, a failed flight's margin surrogate.
-            phases = (batch.phases(k, names)
-                      if not status.cut_off or (jettison_event is None
-                                                and jettison_phase is not None) else ())
+            cut_off = status.cut_off
+            phases = batch.phases(k, names) if not cut_off or phases_always else ()
             placards = batch.placards(k)
             y = batch.state[k]
             t_end = float(batch.time_s[k])
             finite = bool(np.all(np.isfinite(y)))
             conditions = orbit_conditions(y[:3], y[3:6], t_end, earth) if finite else {}
-            residuals = insertion_residuals(conditions, self.target) if finite else []
+            residuals = insertion_residuals(conditions, target) if finite else []
             fairing_heat = math.nan
             if jettison_event is not None:
-                fairing_heat = batch.event_records(k, self.info.event_names)[
-                    jettison_event].heating_W_m2
+                fairing_heat = batch.event_records(k, event_names)[jettison_event].heating_W_m2
             elif jettison_phase is not None and ended_in_flight(phases[jettison_phase]):
                 fairing_heat = phases[jettison_phase].heating_at_start_W_m2
             residuals += placard_residuals(placards.max_dynamic_pressure_Pa,
                                            placards.max_q_alpha_Pa_rad,
                                            fairing_heat if math.isfinite(fairing_heat) else 0.0,
-                                           self.placards)
-            margin = self.margin_of(status, y, conditions, phases, batch.events[k])
+                                           placards_set)
+            margin = self._margin(status, y, finite, conditions, phases, batch.events[k])
             payload = math.nan
             if self.reserve_kg is not None:
                 residuals.append(reserve_residual(margin, self.reserve_kg))
@@ -210,11 +217,16 @@ class TrajectoryNLP:
         that burned on past empty to reach the state event its phase waits for is charged
         the propellant it did not have. ``events``: the flight's event rows (the
         configuration of the last phase)."""
-        final = self.info.final_elements
+        return self._margin(status, y, bool(np.all(np.isfinite(y))), conditions, phases,
+                            events)
+
+    def _margin(self, status: Status, y: np.ndarray, finite: bool,
+                conditions: dict[str, float], phases: tuple[PhaseRecord, ...],
+                events: np.ndarray | None) -> float:
+        """:meth:`margin_of`, told whether ``y`` is finite."""
         first = self.problem.layout.propellant
-        finite = bool(np.all(np.isfinite(y)))
-        left = float(sum(y[first + e] for e in final)) if finite else 0.0
-        loaded = float(sum(self.info.vehicle.elements[e].propellant_mass_kg for e in final))
+        left = float(sum(y[first + e] for e in self._final)) if finite else 0.0
+        loaded = self._loaded_kg
         left -= self._burned_past_empty(y) if finite else 0.0
         if status.cut_off:  # into an orbit or not: the margin is the propellant left
             return left
@@ -238,10 +250,8 @@ class TrajectoryNLP:
         if not self.problem.integration.burn_past_depletion:
             return 0.0
         first = self.problem.layout.propellant
-        final = set(self.info.final_elements)
         return float(sum(max(0.0, -y[first + e] - PAST_EMPTY_SLACK_KG)
-                         for e, element in enumerate(self.info.vehicle.elements)
-                         if e not in final and element.kind == "liquid"))
+                         for e in self._earlier_liquid))
 
     def _missing_speed(self, conditions: dict[str, float]) -> float:
         mu = self.info.mission.environment.earth.gravitational_parameter_m3_s2

@@ -70,10 +70,11 @@ def upper_stage_nlp(problem: Problem, info: ProblemInfo, trajectory: Trajectory,
 
 def upper_stage_nlp_from(problem: Problem, info: ProblemInfo, start: UpperStageStart,
                          phase: int, current: dict[str, float],
-                         counters: Counters | None = None
+                         counters: Counters | None = None, x: np.ndarray | None = None
                          ) -> tuple[TrajectoryNLP, list[VariableBinding]]:
     """:func:`upper_stage_nlp` from a given start (``counters``: where its work is
-    counted)."""
+    counted); ``x`` (every variable, physical units), when given, is where the variables
+    start instead of ``current``, each held within its bounds."""
     handover = start.handover
     problem = problem._replace(steering=problem.steering._replace(theta0_rad=start.pitch_rad,
                                                                   psi0_rad=start.yaw_rad))
@@ -85,6 +86,9 @@ def upper_stage_nlp_from(problem: Problem, info: ProblemInfo, start: UpperStageS
                          "after first-stage flight")
     bindings = [VariableBinding(b.variable, b.binding, current.get(b.binding.path, b.initial))
                 for b in bindings]
+    if x is not None:
+        bindings = [replace(b, initial=float(np.clip(value, b.variable.lower, b.variable.upper)))
+                    for b, value in zip(bindings, np.asarray(x, dtype=float), strict=True)]
     return TrajectoryNLP(problem, info, bindings, handover=handover,
                          counters=counters), bindings
 
@@ -187,9 +191,9 @@ def _solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, pha
     """One local solve of the upper stage from ``start``, its variables started at ``x``
     (held within their bounds), with the constraints named in ``without`` left out of the
     NLP (reports still see them)."""
-    nlp, bindings = upper_stage_nlp_from(problem, info, start, phase, {}, counters)
-    if len(x) == len(bindings):
-        nlp = nlp.restarted(np.clip(np.asarray(x, dtype=float), nlp.lower, nlp.upper))
+    # Built at x directly: its step counts are frozen at x's flight, the one flight it
+    # makes before the solve (not also at the mission's values, to be restarted from x).
+    nlp, _ = upper_stage_nlp_from(problem, info, start, phase, {}, counters, x=x)
     nlp.implied |= set(without)
     return solve_locally(nlp, settings, restore=True, restore_within=RESTORED_WITHIN)
 

@@ -43,6 +43,7 @@ from launchtool.simulation.results import (
     PhaseRecord,
     Placards,
     Status,
+    cutoff_code,
     cutoff_codes,
     event_records,
     phase_records,
@@ -283,15 +284,19 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
     outputs = (result.status_codes, result.time_s, result.state, result.summary,
                result.phase_times, result.steps, result.phase_ps, result.events)
     ign0 = np.asarray(ign0, dtype=np.float64)
-    if threads if threads is not None else n >= THREADED_MIN_CASES:
-        _threaded(typed_cases(cases), y0s, float(t0), int(first_phase), ign0, *outputs)
-    else:
+    if not (threads if threads is not None else n >= THREADED_MIN_CASES):
+        # Each case's status read as it lands (cutoff_code: what cutoff_codes does for a
+        # batch, on Python floats: ~2 us a case against ~25 us of array passes a batch,
+        # which the optimiser's batches of one to a few cases pay every iteration).
         no_record = _no_record(y0s.shape[1])
         for k, case in enumerate(cases):
             s, t, y, _ = propagate(case, y0s[k], float(t0), int(first_phase), ign0,
                                    result.events[k], result.steps[k], result.phase_times[k],
                                    result.phase_ps[k], result.summary[k], *no_record)
-            result.status_codes[k], result.time_s[k], result.state[k] = s, t, y
+            result.time_s[k], result.state[k] = t, y
+            result.status_codes[k] = cutoff_code(s, result.state[k], case.earth)
+        return result
+    _threaded(typed_cases(cases), y0s, float(t0), int(first_phase), ign0, *outputs)
     if all(case.earth is first.earth for case in cases):
         mu, radius = first.earth.mu_m3_s2, first.earth.radius_m
     else:

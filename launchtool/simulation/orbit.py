@@ -45,6 +45,12 @@ def _cross(a, b) -> np.ndarray:
                      a[0] * b[1] - a[1] * b[0]])
 
 
+def _norm(a: np.ndarray) -> float:
+    """Euclidean length of a vector: what ``np.linalg.norm`` computes (the square root of
+    ``a.dot(a)``), without its ~2 us of argument handling."""
+    return math.sqrt(float(a.dot(a)))
+
+
 def orbit_conditions(r: np.ndarray, v: np.ndarray, time_s: float, earth: EarthModel
                      ) -> dict[str, float]:
     """Geodetic altitude, inertial speed and flight-path angle, and the osculating two-body
@@ -56,16 +62,16 @@ def orbit_conditions(r: np.ndarray, v: np.ndarray, time_s: float, earth: EarthMo
     ecef = np.zeros(3)
     eci_to_ecef(r, omega * time_s, ecef)
     altitude = float(geodetic_from_ecef(ecef[0], ecef[1], ecef[2], a_ref, f)[2])
-    r_norm = float(np.linalg.norm(r))
-    v_norm = float(np.linalg.norm(v))
+    r_norm = _norm(r)
+    v_norm = _norm(v)
     h_vec = _cross(r, v)
-    h_norm = float(np.linalg.norm(h_vec))
+    h_norm = _norm(h_vec)
     energy = 0.5 * v_norm**2 - mu / r_norm
     sma = -mu / (2 * energy) if energy < 0 else math.inf
     ecc_vec = _cross(v, h_vec) / mu - r / r_norm
-    ecc = float(np.linalg.norm(ecc_vec))
+    ecc = _norm(ecc_vec)
     node = _cross([0.0, 0.0, 1.0], h_vec)
-    node_norm = float(np.linalg.norm(node))
+    node_norm = _norm(node)
     raan = math.degrees(math.atan2(node[1], node[0])) if node_norm > 0 else 0.0
     argp = 0.0
     if node_norm > 0 and ecc > 1e-12:
