@@ -345,7 +345,8 @@ class Retarget(Procedure):
         initial = nlp.evaluate(nlp.full_x(nlp.scaled_start())[None])[0]
         skipped = self.plan_start is not None and not initial.status.cut_off
         if not skipped:
-            solved = solve_locally(nlp, self.settings, initial=initial)
+            solved = solve_locally(nlp, self.settings, initial=initial,
+                                   first_order=False)
             iterations = solved.iterations
         if self.plan_start is not None and not (solved is not None and feasible(solved)
                                                 and solved.evaluation.margin_kg >= 0.0):
@@ -358,7 +359,7 @@ class Retarget(Procedure):
                         replan.result, replan.placards_held, solved)):
                     solved, held = replan.result, replan.placards_held
         if skipped and (solved is None or not held):
-            direct = solve_locally(nlp, self.settings, initial=initial)
+            direct = solve_locally(nlp, self.settings, initial=initial, first_order=False)
             iterations += direct.iterations
             if solved is None or not _better(solved, held, direct):
                 solved, held = direct, True

@@ -43,6 +43,12 @@ class OptimizationResult:
 ProgressCallback = Callable[[int, float, float], None]
 
 
+def _same(z: np.ndarray, kept: np.ndarray | None) -> bool:
+    """``z`` is the point kept (``np.array_equal`` of two scaled points, without its ~4 us
+    of argument handling: the solvers ask about a point a dozen times an iteration)."""
+    return kept is not None and z.shape == kept.shape and bool((z == kept).all())
+
+
 class _Cache:
     """Values and derivatives at the last point asked for, computed in one batch."""
 
@@ -59,13 +65,13 @@ class _Cache:
         return self.nlp.scaled_values(evaluation, self.settings.margin_scale_kg)
 
     def at(self, z: np.ndarray):
-        if self.z is None or not np.array_equal(z, self.z):
+        if not _same(z, self.z):
             evaluation = self.nlp.evaluate(self.nlp.full_x(z)[None])[0]
             self.z, self.evaluation, self.values = z.copy(), evaluation, self._scaled(evaluation)
         return self.values
 
     def gradients(self, z: np.ndarray):
-        if self.z_grad is not None and np.array_equal(z, self.z_grad):
+        if _same(z, self.z_grad):
             return self.grads
         interruption.check()  # a signal stops the solve at an iteration boundary
         nlp = self.nlp
@@ -78,7 +84,7 @@ class _Cache:
         # The point itself is flown with its perturbations unless it was just flown (the
         # solvers ask for the values at a point, then its derivatives): a flight is
         # deterministic, so the one kept is the one the batch would fly.
-        first = 1 if self.z is not None and np.array_equal(z, self.z) else 0
+        first = 1 if _same(z, self.z) else 0
         rows = zs[first:]
         evaluations = nlp.evaluate(np.array([nlp.full_x(row) for row in rows])) if len(rows) \
             else []
@@ -277,13 +283,16 @@ def closest_to_feasible(nlp: TrajectoryNLP, settings: OptimizerSettings, x: np.n
 def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
                   progress: ProgressCallback | None = None,
                   restore: bool = False, restore_within: float | None = None,
-                  initial: Evaluation | None = None) -> OptimizationResult:
+                  initial: Evaluation | None = None, first_order: bool = True
+                  ) -> OptimizationResult:
     """One local optimisation from the NLP's start: maximise the propellant margin subject
     to the target and placards. With ``restore``, a start that misses the target by more
     than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``, to
     within ``restore_within`` tolerances when given). ``initial``: the start's flight
     (``nlp.evaluate`` of ``nlp.full_x(nlp.scaled_start())``) when the caller has flown it
-    already (it is not flown again)."""
+    already (it is not flown again). ``first_order`` False leaves the optimum's
+    first-order optimality and active set out (NaN and None): a re-plan reads neither,
+    and where the solve stopped off its last gradient they cost a gradient's flights."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
     start = time.perf_counter()
@@ -367,7 +376,8 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
             "iterate is kept", iterations=len(violations),
             trajectories=nlp.counters.trajectories, wall_s=time.perf_counter() - start,
             evaluation=cache.evaluation, initial=initial, interrupted=True)
-    optimality, active = kkt_residual(cache, result.x, bounds)
+    optimality, active = (kkt_residual(cache, result.x, bounds) if first_order
+                          else (math.nan, None))
     message = str(result.message)
     if not result.success:
         message = explain(message, insensitive_constraints(cache, result.x))

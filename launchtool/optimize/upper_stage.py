@@ -195,7 +195,8 @@ def _solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, pha
     # makes before the solve (not also at the mission's values, to be restarted from x).
     nlp, _ = upper_stage_nlp_from(problem, info, start, phase, {}, counters, x=x)
     nlp.implied |= set(without)
-    return solve_locally(nlp, settings, restore=True, restore_within=RESTORED_WITHIN)
+    return solve_locally(nlp, settings, restore=True, restore_within=RESTORED_WITHIN,
+                         first_order=False)
 
 
 def with_guided_upper_stage(loaded: LoadedMission) -> LoadedMission:

@@ -136,3 +136,69 @@ def test_an_impacting_plan_value_start_goes_to_the_continuation_first(retarget, 
     result = procedure.fly(_values(draws, 1), 1).result
     assert result.status == Status.INSERTED and result.placards_held is True
     assert (warm, continued) == ([1], [1])
+
+
+def test_a_continuation_solve_builds_its_nlp_at_its_start_point(retarget) -> None:
+    """``upper_stage_nlp_from(x=...)`` is the NLP that the mission-value NLP restarted at
+    ``x`` (held within the bounds) is: the same start, the same frozen step counts, the
+    same first flight, bit for bit; but it flies one trajectory (its freeze flight at
+    ``x``), not two."""
+    from launchtool.optimize.nlp import Counters
+    from launchtool.optimize.upper_stage import UpperStageStart, upper_stage_nlp_from
+
+    procedure, draws = retarget
+    sample = UpperStageStart.of(procedure.fly_plan(_values(draws, 0)),
+                                procedure.handover_phase, procedure.upper_problem)
+    plan = procedure.plan_start
+    assert plan is not None
+    start = plan.toward(sample, 0.5)
+    args = (procedure.upper_problem, procedure.upper_info, start, procedure.handover_phase,
+            {})
+    mission_values, _ = upper_stage_nlp_from(*args, Counters())
+    # A point off the mission's values, one variable beyond its upper bound.
+    x = mission_values.x_initial * 1.02
+    x[0] = mission_values.upper[0] + 1.0
+    restarted_counters, direct_counters = Counters(), Counters()
+    restarted = upper_stage_nlp_from(*args, restarted_counters)[0].restarted(
+        np.clip(x, mission_values.lower, mission_values.upper))
+    direct, _ = upper_stage_nlp_from(*args, direct_counters, x=x)
+    assert direct.x_initial[0] == mission_values.upper[0]
+    assert np.array_equal(direct.x_initial, restarted.x_initial)
+    assert not np.array_equal(direct.x_initial, mission_values.x_initial)
+    assert np.array_equal(direct.problem.phases.steps, restarted.problem.phases.steps)
+    assert (direct_counters.trajectories, restarted_counters.trajectories) == (1, 2)
+    first, again = (nlp.evaluate(nlp.x_initial[None])[0] for nlp in (direct, restarted))
+    assert (first.margin_kg, first.status, first.time_s) == (again.margin_kg, again.status,
+                                                            again.time_s)
+    assert [r.value for r in first.residuals] == [r.value for r in again.residuals]
+
+
+def test_a_re_plans_solve_leaves_the_first_order_report_out(retarget) -> None:
+    """Sample 1's warm-started solve with ``first_order=False``: the same optimum, bit for
+    bit, with no KKT residual or active set (a re-plan reads neither), in no more
+    flights."""
+    import math
+
+    from launchtool.dispersions.inputs import apply_inputs
+    from launchtool.optimize.driver import solve_locally
+    from launchtool.optimize.upper_stage import upper_stage_nlp
+
+    procedure, draws = retarget
+    values = _values(draws, 1)
+    flight = procedure.fly_plan(values)
+    upper = apply_inputs(procedure.upper_problem, procedure.upper_info,
+                         procedure.upper_inputs, values)
+    solves = {}
+    for first_order in (True, False):
+        nlp, _ = upper_stage_nlp(upper, procedure.upper_info, flight,
+                                 procedure.handover_phase, {})
+        solves[first_order] = (solve_locally(nlp, procedure.settings,
+                                             first_order=first_order),
+                               nlp.counters.trajectories)
+    (full, full_flights), (bare, bare_flights) = solves[True], solves[False]
+    assert full.success and bare.success
+    assert np.array_equal(full.x, bare.x)
+    assert full.evaluation.margin_kg == bare.evaluation.margin_kg
+    assert math.isfinite(full.optimality) and full.active is not None
+    assert math.isnan(bare.optimality) and bare.active is None
+    assert bare_flights <= full_flights
