@@ -135,7 +135,9 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     whose optimum ``x_known`` (every variable, physical units) is known: each local solve
     (restored first when far off) starts from the last converged one, its start a step
     further toward ``target``; the step doubles after a converged solve and halves after a
-    failed one, for at most CONTINUATION_SOLVES solves.
+    failed one, for at most CONTINUATION_SOLVES solves. A step back to a fraction short of
+    the target's that failed before takes its slot as failed again without being solved
+    (why: the note in the loop).
 
     A warm start from far off (an upper stage handed over low, that dives back into the
     air and cuts off in it or impacts, or lofted) lies where the margin and the insertion
@@ -147,8 +149,18 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     x = np.asarray(x_known, dtype=float)
     fraction, step, last, iterations = 0.0, CONTINUATION_FIRST_STEP, None, 0
     solved = [(0.0, x)]  # (fraction, optimum) of the known start and every converged solve
+    failed: set[float] = set()  # fractions short of 1 whose solve failed
     for _ in range(CONTINUATION_SOLVES):
         trial = min(1.0, fraction + step)
+        if trial in failed:
+            # Not solved again from the later (different) first guess a step back brings:
+            # on the first 200 samples of seeds 0 and 7 each of the 22 such re-solves
+            # failed again, 16 at the point (within 0.01 kg) an earlier one stopped at
+            # (SLSQP's line search stalled beside the q-alpha placard), 6-140 flights each.
+            # The sample's own fraction (1) is re-solved: one such re-solve converged
+            # (seed 7's sample 47, to its best optimum).
+            step *= 0.5
+            continue
         result = _solve_from(problem, info, known.toward(target, trial), phase,
                              predicted(solved, trial, x), settings, counters)
         iterations += result.iterations
@@ -159,6 +171,8 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
                 return Replan(result, 1.0, iterations)
             step = min(2.0 * step, 1.0 - fraction)
         else:
+            if trial < 1.0:
+                failed.add(trial)
             step *= 0.5
     relaxed = _solve_from(problem, info, target, phase, x, settings, counters,
                           without=PLACARD_NAMES)
