@@ -87,10 +87,19 @@ def compiled_core() -> None:
     compile_core()
 
 
-def one_start_plan(folder: Path) -> Path:
-    """A converged plan of the sample mission in its planning wind (one optimiser start:
-    the tests need a plan that flies, not the best one), as a steering file of its own,
-    out of its run folder, in ``folder``."""
+# A folder that every worker of this test run shares (set by the session fixture below).
+_shared: dict[str, Path] = {}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _shared_folder(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """The folder of this run's base temporary folder that the xdist workers share (each
+    worker's own is a folder inside it), or this process's own without xdist."""
+    base = tmp_path_factory.getbasetemp()
+    _shared["folder"] = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+def _optimise_one_start_plan(folder: Path) -> Path:
     from launchtool.dispersions.inputs import load_inputs
     from launchtool.optimize.run import run_optimize
 
@@ -99,6 +108,26 @@ def one_start_plan(folder: Path) -> Path:
     assert outcome.converged
     steering = folder / "plan.yaml"
     shutil.copy(outcome.steering_path, steering)
+    return steering
+
+
+def one_start_plan(folder: Path) -> Path:
+    """A converged plan of the sample mission in its planning wind (one optimiser start:
+    the tests need a plan that flies, not the best one), as a steering file of its own,
+    out of its run folder, in ``folder``.
+
+    The plan is optimised once per test run, by the first test worker that asks, under a
+    lock in the workers' shared folder; every caller gets its own copy of that file (the
+    same optimisation gives the same bits, so a copy is what the caller would make)."""
+    from launchtool.numerics import exclusive
+
+    shared = _shared["folder"] / "one_start_plan"
+    with exclusive(_shared["folder"] / "one_start_plan.lock"):
+        if not (shared / "plan.yaml").is_file():
+            shared.mkdir(exist_ok=True)
+            _optimise_one_start_plan(shared)
+    steering = folder / "plan.yaml"
+    shutil.copy(shared / "plan.yaml", steering)
     return steering
 
 

@@ -1,6 +1,10 @@
 """Outputs never destroy anything, write failures are one line and exit status 3, and a run's
 output folder stays consistent through a crash (manifest.json written last, checked by
-readers). Every test runs the command line as a user would and looks at the disk after."""
+readers). Every test runs the command line and looks at the disk after: in a process of its
+own where the process is part of what is tested (the optimisation that makes the folder, a
+file-size limit, a kill, the exit status 3 of a failed write, a writer's temporaries named
+by its pid), in this process otherwise (``run_cli_in_process``: the same app, exit codes
+and streams, without an interpreter start per run)."""
 
 from __future__ import annotations
 
@@ -19,7 +23,16 @@ import pytest
 import yaml
 
 from launchtool.outputs.safety import run_files
-from tests.conftest import AWAIT_S, MISSIONS, REPO, WINDS, LineWatch, iteration_line, run_cli
+from tests.conftest import (
+    AWAIT_S,
+    MISSIONS,
+    REPO,
+    WINDS,
+    LineWatch,
+    iteration_line,
+    run_cli,
+    run_cli_in_process,
+)
 
 ROOT = os.geteuid() == 0
 
@@ -112,7 +125,7 @@ def test_out_never_replaces_an_input(tmp_path: Path, command: str, target: str) 
     mission = _copy_missions(tmp_path)
     before = _snapshot(tmp_path)
     out = tmp_path / target
-    result = run_cli(command, str(mission), "--out", str(out))
+    result = run_cli_in_process(command, str(mission), "--out", str(out))
     _refused(result, 2, out, "is this run's", "input")
     assert result.stdout == ""
     assert _snapshot(tmp_path) == before
@@ -127,16 +140,17 @@ def test_out_never_replaces_the_steering_or_dispersion_file(optimized, tmp_path:
     steering = out / "steering_3dof.yaml"
     shutil.copy(done / "optimized_steering.yaml", steering)
     before = _snapshot(tmp_path)
-    result = run_cli("compare", str(mission), "--steering", str(steering), "--out", str(out))
+    result = run_cli_in_process("compare", str(mission), "--steering", str(steering), "--out",
+                                str(out))
     _refused(result, 2, steering, "is this run's steering file")
     # dispersions --dispersions FILE --out FILE (the folder form names the file itself).
     dispersions = tmp_path / "set.yaml"
     dispersions.write_text(yaml.safe_dump({"dispersions": {"entries": [
         {"target": "payload_mass_kg", "perturbation": "additive", "sigma": 10.0}]}}))
     before = _snapshot(tmp_path)
-    result = run_cli("dispersions", str(mission), "--dispersions", str(dispersions),
-                     "--steering", str(done / "optimized_steering.yaml"), "--out",
-                     str(dispersions), "--force")
+    result = run_cli_in_process("dispersions", str(mission), "--dispersions", str(dispersions),
+                                "--steering", str(done / "optimized_steering.yaml"), "--out",
+                                str(dispersions), "--force")
     _refused(result, 2, dispersions, "is this run's dispersion file")
     assert _snapshot(tmp_path) == before
 
@@ -152,20 +166,20 @@ def test_out_never_replaces_a_link_or_a_special_file(optimized, tmp_path: Path) 
     os.mkfifo(fifo)
     before = _snapshot(tmp_path)
     for out in (link, fifo, Path("/dev/null")):
-        result = run_cli("simulate", str(mission), "--out", str(out), "--force")
+        result = run_cli_in_process("simulate", str(mission), "--out", str(out), "--force")
         _refused(result, 2, out, "not replaced" if out != link else "symbolic link")
     assert _snapshot(tmp_path) == before
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
     # Folder form: the folder itself a link, or a file the run writes inside it a link.
     linked_folder = tmp_path / "linked"
     linked_folder.symlink_to(done)
-    result = run_cli("optimize", str(mission), "--out", str(linked_folder))
+    result = run_cli_in_process("optimize", str(mission), "--out", str(linked_folder))
     _refused(result, 2, linked_folder, "symbolic link")
     out = tmp_path / "opt"
     out.mkdir()
     (out / "report.json").symlink_to(mission)
     before = _snapshot(tmp_path)
-    result = run_cli("optimize", str(mission), "--out", str(out), "--force")
+    result = run_cli_in_process("optimize", str(mission), "--out", str(out), "--force")
     _refused(result, 2, out / "report.json")
     assert _snapshot(tmp_path) == before and os.path.islink(out / "report.json")
 
@@ -175,26 +189,26 @@ def test_a_file_not_ours_is_replaced_only_with_force(optimized, tmp_path: Path) 
     mission, _ = optimized
     notes = tmp_path / "notes.h5"
     notes.write_text("my notes\n")
-    result = run_cli("simulate", str(mission), "--out", str(notes))
+    result = run_cli_in_process("simulate", str(mission), "--out", str(notes))
     _refused(result, 2, notes, "not a launchtool output", "--force")
     assert notes.read_text() == "my notes\n"
-    forced = run_cli("simulate", str(mission), "--out", str(notes), "--force")
+    forced = run_cli_in_process("simulate", str(mission), "--out", str(notes), "--force")
     assert forced.returncode == 0, forced.stderr
     with h5py.File(notes) as h5:
         assert "tool_version" in h5.attrs
-    again = run_cli("simulate", str(mission), "--out", str(notes))  # ours now: replaced
+    again = run_cli_in_process("simulate", str(mission), "--out", str(notes))  # ours now: replaced
     assert again.returncode == 0, again.stderr
     # Ours, but another kind: an optimised steering never becomes an HDF5 file.
     steering = tmp_path / "optimized_steering.yaml"
     shutil.copy(optimized[1] / "optimized_steering.yaml", steering)
-    result = run_cli("simulate", str(mission), "--out", str(steering))
+    result = run_cli_in_process("simulate", str(mission), "--out", str(steering))
     _refused(result, 2, steering, "yaml output", "--force")
     assert steering.read_bytes() == (optimized[1] / "optimized_steering.yaml").read_bytes()
     # Folder form: a file of a name the run writes, in a folder that is not a run's.
     out = tmp_path / "mine"
     out.mkdir()
     (out / "report.md").write_text("# my report\n")
-    result = run_cli("optimize", str(mission), "--out", str(out))
+    result = run_cli_in_process("optimize", str(mission), "--out", str(out))
     _refused(result, 2, out / "report.md", "--force")
     assert [p.name for p in out.iterdir()] == ["report.md"]
     assert (out / "report.md").read_text() == "# my report\n"
@@ -202,7 +216,7 @@ def test_a_file_not_ours_is_replaced_only_with_force(optimized, tmp_path: Path) 
 
 def test_simulate_out_an_existing_folder_writes_simulate_h5(optimized, tmp_path: Path) -> None:
     mission, _ = optimized
-    result = run_cli("simulate", str(mission), "--out", str(tmp_path))
+    result = run_cli_in_process("simulate", str(mission), "--out", str(tmp_path))
     assert result.returncode == 0, result.stderr
     assert f"wrote {tmp_path / 'simulate.h5'}" in result.stdout
     with h5py.File(tmp_path / "simulate.h5") as h5:
@@ -266,8 +280,9 @@ def test_a_failed_hdf5_write_loses_only_the_hdf5(optimized, tmp_path: Path) -> N
     report = json.loads((out / "report.json").read_text())
     assert report["converged"] is True
     assert report["steering_sha256"] == _digest(out / "optimized_steering.yaml")
-    replay = run_cli("simulate", str(mission), "--steering", str(out / "optimized_steering.yaml"),
-                     "--out", str(tmp_path / "replay.h5"))
+    replay = run_cli_in_process("simulate", str(mission), "--steering",
+                                str(out / "optimized_steering.yaml"), "--out",
+                                str(tmp_path / "replay.h5"))
     assert replay.returncode == 0, replay.stderr
     # simulate: the summary is printed, the file is not written, nothing is left behind.
     path = tmp_path / "sim" / "simulate.h5"
@@ -300,21 +315,21 @@ def test_a_steering_file_the_folder_does_not_vouch_for_is_refused(optimized,
     out = tmp_path / "opt"
     shutil.copytree(done, out)
     steering = out / "optimized_steering.yaml"
-    ok = run_cli("simulate", str(mission), "--steering", str(steering), "--out",
-                 str(tmp_path / "ok.h5"))
+    ok = run_cli_in_process("simulate", str(mission), "--steering", str(steering), "--out",
+                            str(tmp_path / "ok.h5"))
     assert ok.returncode == 0, ok.stderr
     # Edited after the run: its bytes differ from the manifest's.
     steering.write_text(steering.read_text() + "# edited\n")
     for command in ("simulate", "compare", "dispersions"):
-        result = run_cli(command, str(mission), "--steering", str(steering), "--out",
-                         str(tmp_path / command))
+        result = run_cli_in_process(command, str(mission), "--steering", str(steering), "--out",
+                                    str(tmp_path / command))
         _refused(result, 2, steering, "manifest.json")
         assert not (tmp_path / command).exists()
     # An interrupted run: the report is there, the manifest is not.
     shutil.copy(done / "optimized_steering.yaml", steering)
     (out / "manifest.json").unlink()
-    result = run_cli("simulate", str(mission), "--steering", str(steering), "--out",
-                     str(tmp_path / "no.h5"))
+    result = run_cli_in_process("simulate", str(mission), "--steering", str(steering), "--out",
+                                str(tmp_path / "no.h5"))
     _refused(result, 2, steering, "did not finish")
     assert not (tmp_path / "no.h5").exists()
 
@@ -337,8 +352,8 @@ def test_a_killed_run_leaves_no_manifest_and_the_next_run_cleans_up(optimized,
     # Fresh files may sit beside the stale report, but no manifest vouches for them.
     assert not (out / "manifest.json").exists()
     assert json.loads((out / "report.json").read_text())["converged"] is True  # stale
-    result = run_cli("simulate", str(mission), "--steering",
-                     str(out / "initial_steering.yaml"), "--out", str(tmp_path / "x.h5"))
+    result = run_cli_in_process("simulate", str(mission), "--steering",
+                                str(out / "initial_steering.yaml"), "--out", str(tmp_path / "x.h5"))
     _refused(result, 2, out / "initial_steering.yaml", "did not finish")
     # What a killed writer leaves: temporaries named by its PID.
     dead = out / f".report.json.{_dead_pid()}.tmp"
@@ -359,24 +374,26 @@ def test_compare_and_dispersions_folders_have_manifests(optimized, tmp_path: Pat
     mission, done = optimized
     steering = done / "optimized_steering.yaml"
     out = tmp_path / "cmp"
-    result = run_cli("compare", str(mission), "--steering", str(steering), "--out", str(out))
+    result = run_cli_in_process("compare", str(mission), "--steering", str(steering), "--out",
+                                str(out))
     assert result.returncode == 0, result.stderr[-3000:]
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is True and manifest["command"] == "compare"
     on_disk = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()}
     assert set(manifest["files"]) == on_disk - {"manifest.json"}
     assert set(manifest["files"]) <= set(run_files("compare", steering_given=True))
-    replay = run_cli("simulate", str(mission), "--steering", str(out / "steering_3dof.yaml"),
-                     "--out", str(tmp_path / "three.h5"))
+    replay = run_cli_in_process("simulate", str(mission), "--steering",
+                                str(out / "steering_3dof.yaml"), "--out",
+                                str(tmp_path / "three.h5"))
     assert replay.returncode == 0, replay.stderr
     # dispersions: the samples' input hash, and the chunks gone.
     dispersions = tmp_path / "set.yaml"
     dispersions.write_text(yaml.safe_dump({"dispersions": {"entries": [
         {"target": "payload_mass_kg", "perturbation": "additive", "sigma": 50.0}]}}))
     out = tmp_path / "disp"
-    result = run_cli("dispersions", str(mission), "--dispersions", str(dispersions),
-                     "--samples", "10", "--mode", "open_loop", "--workers", "1",
-                     "--steering", str(steering), "--out", str(out))
+    result = run_cli_in_process("dispersions", str(mission), "--dispersions", str(dispersions),
+                                "--samples", "10", "--mode", "open_loop", "--workers", "1",
+                                "--steering", str(steering), "--out", str(out))
     assert result.returncode == 0, result.stderr[-3000:]
     manifest = json.loads((out / "manifest.json").read_text())
     on_disk = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()}
@@ -402,10 +419,10 @@ def test_a_run_refused_for_bad_input_leaves_the_previous_folder_as_it_was(
     out = tmp_path / "opt"
     shutil.copytree(done, out)
     before = _snapshot(tmp_path)
-    result = run_cli("optimize", str(bad), "--out", str(out))
+    result = run_cli_in_process("optimize", str(bad), "--out", str(out))
     _refused(result, 2, bad, "optimization.variables[1].target")
     assert _snapshot(tmp_path) == before
     fresh = tmp_path / "new" / "opt"
-    result = run_cli("optimize", str(bad), "--out", str(fresh))
+    result = run_cli_in_process("optimize", str(bad), "--out", str(fresh))
     _refused(result, 2, bad)
     assert not (tmp_path / "new").exists()
