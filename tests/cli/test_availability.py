@@ -179,7 +179,7 @@ def test_resume_after_kill_gives_the_uninterrupted_files(plan: Path, serial: Pat
     changed = run_cli_in_process(*_arguments(plan, seed=SEED + 1), "--workers", "1",
                                  "--out", str(out), "--resume")
     assert changed.returncode == 2 and "input hash" in changed.stderr
-    resumed = run_cli(*arguments, "--resume")
+    resumed = run_cli_in_process(*arguments, "--resume")
     assert resumed.returncode == 0, resumed.stderr
     _same(_contents(serial), _contents(out))
     report = json.loads((out / "report.json").read_text())
@@ -208,7 +208,7 @@ def test_ctrl_c_keeps_the_chunks_and_resume_finishes(plan: Path, tmp_path: Path,
     assert not (out / "report.json").exists() and not (out / "manifest.json").exists()
     kept = len(list((out / ".chunks").glob("chunk_*.npz")))
     assert 1 <= kept < 3
-    resumed = run_cli(*arguments, "--resume")
+    resumed = run_cli_in_process(*arguments, "--resume")
     assert resumed.returncode == 0, resumed.stderr
     report = json.loads((out / "report.json").read_text())
     assert report["by_month"][0]["samples"] == 30

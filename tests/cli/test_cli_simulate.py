@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from launchtool.outputs.hdf5 import UNITS
-from tests.conftest import MISSIONS, run_cli
+from tests.conftest import MISSIONS, run_cli, run_cli_in_process
 from tests.netcdf_support import assert_reads_as_netcdf
 
 DESIGN_DATASETS = [
@@ -129,8 +129,8 @@ def test_steering_file_overrides_mission(tmp_path: Path) -> None:
     steering = tmp_path / "steering.yaml"
     steering.write_text("mission: small_185km\nphases:\n  pitch_over: {rate_deg_s: 0.6}\n")
     out = tmp_path / "s.h5"
-    result = run_cli("simulate", str(MISSIONS / "small_185km.yaml"), "--steering",
-                     str(steering), "--out", str(out))
+    result = run_cli_in_process("simulate", str(MISSIONS / "small_185km.yaml"), "--steering",
+                                str(steering), "--out", str(out))
     assert result.returncode == 1, result.stderr
     assert "short of orbit (suborbital), the target missed: altitude_m" in result.stderr
     with h5py.File(out) as h5:
@@ -140,10 +140,10 @@ def test_steering_file_overrides_mission(tmp_path: Path) -> None:
 
 
 def test_validate_and_schema(tmp_path: Path) -> None:
-    result = run_cli("validate", str(MISSIONS / "heavy_185km.yaml"))
+    result = run_cli_in_process("validate", str(MISSIONS / "heavy_185km.yaml"))
     assert result.returncode == 0
     assert "ok" in result.stdout
-    result = run_cli("schema", "--out", str(tmp_path))
+    result = run_cli_in_process("schema", "--out", str(tmp_path))
     assert result.returncode == 0
     mission_schema = json.loads((tmp_path / "mission.schema.json").read_text())
     assert "phases" in mission_schema["properties"]
@@ -163,7 +163,7 @@ def test_missed_target_exits_1_and_names_the_conditions(mission_copy: Path,
     data["target"]["altitude_m"] = 300000.0
     mission.write_text(yaml.safe_dump(data, sort_keys=False))
     out = tmp_path / "missed.h5"
-    result = run_cli("simulate", str(mission), "--out", str(out))
+    result = run_cli_in_process("simulate", str(mission), "--out", str(out))
     assert result.returncode == 1, result.stderr
     assert "target was missed" in result.stderr and "altitude_m" in result.stderr
     assert "flight_path_angle_deg" not in result.stderr.split("missed:")[1]

@@ -14,7 +14,7 @@ import yaml
 
 from launchtool.outputs.plots import COLOURS
 from launchtool.outputs.terminal import compile_notice
-from tests.conftest import MISSIONS, REPO, colour_pixels, run_cli
+from tests.conftest import MISSIONS, REPO, colour_pixels, run_cli, run_cli_in_process
 from tests.netcdf_support import assert_reads_as_netcdf
 
 FIGURES = ("pitch_attitude.png", "alpha.png", "q_alpha.png", "gimbal.png",
@@ -126,8 +126,8 @@ def test_6dof_attitude_lags_and_gimbal_moves(compare_run) -> None:
 
 def test_simulate_6dof(tmp_path: Path) -> None:
     out = tmp_path / "six.h5"
-    result = run_cli("simulate", str(MISSIONS / "heavy_185km.yaml"), "--model", "6dof",
-                     "--out", str(out))
+    result = run_cli_in_process("simulate", str(MISSIONS / "heavy_185km.yaml"), "--model", "6dof",
+                                "--out", str(out))
     assert result.returncode in (0, 1), result.stderr
     with h5py.File(out) as h5:
         group = h5["trajectory"]
@@ -137,8 +137,8 @@ def test_simulate_6dof(tmp_path: Path) -> None:
 
 
 def test_optimize_refuses_6dof(tmp_path: Path) -> None:
-    result = run_cli("optimize", str(MISSIONS / "heavy_185km.yaml"), "--model", "6dof",
-                     "--out", str(tmp_path))
+    result = run_cli_in_process("optimize", str(MISSIONS / "heavy_185km.yaml"), "--model", "6dof",
+                                "--out", str(tmp_path))
     assert result.returncode == 2
     assert "6dof" in result.stderr
 
@@ -168,8 +168,8 @@ def test_no_verdict_from_a_non_converged_reoptimisation(tmp_path: Path,
     steering = tmp_path / "steering.yaml"
     steering.write_text("mission: heavy_185km\nphases: {}\n")
     out = tmp_path / "out"
-    result = run_cli("compare", str(mission), "--steering", str(steering), "--out", str(out),
-                     "--quiet")
+    result = run_cli_in_process("compare", str(mission), "--steering", str(steering), "--out",
+                                str(out), "--quiet")
     assert result.returncode == 1, result.stderr
     report = json.loads((out / "compare.json").read_text())
     assert report["claim_met"] is None

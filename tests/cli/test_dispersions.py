@@ -27,7 +27,15 @@ from launchtool.dispersions.sampling import (
 )
 from launchtool.dispersions.statistics import minimum_samples
 from launchtool.simulation.results import Status
-from tests.conftest import AWAIT_S, MISSIONS, REPO, await_true, files_opened, run_cli
+from tests.conftest import (
+    AWAIT_S,
+    MISSIONS,
+    REPO,
+    await_true,
+    files_opened,
+    run_cli,
+    run_cli_in_process,
+)
 from tests.netcdf_support import assert_reads_as_netcdf
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
@@ -210,7 +218,10 @@ def test_serial_and_two_workers_give_identical_rows(sample_run, tmp_path: Path) 
     tables = []
     for workers in ("1", "2"):
         out = tmp_path / workers
-        result = run_cli("dispersions", str(HEAVY), "--samples", "30", "--seed", "3",
+        # One worker in this process; two in a process of their own (a pool forks only a
+        # process that runs no other thread, as pytest-xdist's worker does).
+        run = run_cli_in_process if workers == "1" else run_cli
+        result = run("dispersions", str(HEAVY), "--samples", "30", "--seed", "3",
                          "--mode", "retarget", "--steering", str(_steering(sample_run)),
                          "--workers", workers, "--out", str(out),
                          *(["--verbose"] if workers == "1" else []))
@@ -230,9 +241,9 @@ def test_serial_and_two_workers_give_identical_rows(sample_run, tmp_path: Path) 
         assert np.array_equal(serial[name], parallel[name], equal_nan=True), name
     # --only re-flies one sample alone to the same bits, and writes its history.
     out = tmp_path / "1"
-    result = run_cli("dispersions", str(HEAVY), "--samples", "30", "--seed", "3",
-                     "--procedure", "retarget", "--steering", str(_steering(sample_run)),
-                     "--only", "17", "--out", str(out))
+    result = run_cli_in_process("dispersions", str(HEAVY), "--samples", "30", "--seed", "3",
+                                "--procedure", "retarget", "--steering", str(_steering(sample_run)),
+                                "--only", "17", "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert (out / "sample_17.h5").is_file()
     line = [s for s in result.stdout.splitlines() if s.strip().startswith("max_q_alpha")][0]
@@ -253,7 +264,7 @@ def test_resume_after_kill_gives_the_uninterrupted_rows(sample_run, tmp_path: Pa
     arguments = [str(HEAVY), "--samples", "600", "--seed", "5", "--mode", "open_loop",
                  "--steering", str(_steering(sample_run)), "--workers", "1"]
     reference = tmp_path / "reference"
-    result = run_cli("dispersions", *arguments, "--out", str(reference))
+    result = run_cli_in_process("dispersions", *arguments, "--out", str(reference))
     assert result.returncode == 0, result.stderr
     out = tmp_path / "killed"
     chunks = out / ".chunks"
@@ -275,10 +286,10 @@ def test_resume_after_kill_gives_the_uninterrupted_rows(sample_run, tmp_path: Pa
     gate.unlink()
     gate.write_bytes(b"PK\x03\x04" + bytes(64))
     # A changed input is refused.
-    changed = run_cli("dispersions", *arguments[:-2], "--workers", "1", "--seed", "6",
-                      "--out", str(out), "--resume")
+    changed = run_cli_in_process("dispersions", *arguments[:-2], "--workers", "1", "--seed", "6",
+                                 "--out", str(out), "--resume")
     assert changed.returncode == 2 and "input hash" in changed.stderr
-    resumed = run_cli("dispersions", *arguments, "--out", str(out), "--resume")
+    resumed = run_cli_in_process("dispersions", *arguments, "--out", str(out), "--resume")
     assert resumed.returncode == 0, resumed.stderr
     expected, got = _rows(reference / "dispersions.h5"), _rows(out / "dispersions.h5")
     for name in expected:
@@ -315,10 +326,10 @@ def test_failed_samples_are_rows(sample_run, tmp_path: Path) -> None:
         {"target": "payload_mass_kg", "perturbation": "additive", "distribution": "uniform",
          "lower": 0.0, "upper": 60000.0}],
         "plan_wind": {"model": str(CAPE_MODEL), "month": 1, "profile": "mean"}}}))
-    result = run_cli("dispersions", str(HEAVY), "--dispersions", str(dispersions),
-                     "--samples", "20", "--mode", "open_loop", "--steering",
-                     str(_steering(sample_run)), "--workers", "1", "--out", str(tmp_path / "o"),
-                     "--quiet")
+    result = run_cli_in_process("dispersions", str(HEAVY), "--dispersions", str(dispersions),
+                                "--samples", "20", "--mode", "open_loop", "--steering",
+                                str(_steering(sample_run)), "--workers", "1", "--out",
+                                str(tmp_path / "o"), "--quiet")
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "o" / "report.json").read_text())
     assert report["samples"]["completed"] == 20
@@ -352,8 +363,8 @@ def test_bad_dispersion_files_are_one_line_errors(tmp_path: Path, block: dict, w
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump({"dispersions": block}))
     out = tmp_path / "out"
-    result = run_cli("dispersions", str(HEAVY), "--dispersions", str(path), "--samples", "5",
-                     "--out", str(out))
+    result = run_cli_in_process("dispersions", str(HEAVY), "--dispersions", str(path), "--samples",
+                                "5", "--out", str(out))
     assert result.returncode == 2, result.stderr
     line = result.stderr.strip()
     assert "\n" not in line and "Traceback" not in line
@@ -378,8 +389,8 @@ def test_rotational_targets_reach_the_enhanced_model(sample_run, tmp_path: Path)
     q_alpha = [procedure.fly(np.array(values)).result.placards.max_q_alpha_Pa_rad
                for values in ([0.0, 1.0], [0.5, 1.0], [0.0, 1.3])]
     assert q_alpha[0] != q_alpha[1] and q_alpha[0] != q_alpha[2]
-    result = run_cli("dispersions", str(HEAVY), "--dispersions", str(dispersions),
-                     "--samples", "3", "--out", str(tmp_path / "o"))
+    result = run_cli_in_process("dispersions", str(HEAVY), "--dispersions", str(dispersions),
+                                "--samples", "3", "--out", str(tmp_path / "o"))
     assert result.returncode == 2 and "use --model enhanced" in result.stderr
     assert not (tmp_path / "o").exists()
 
@@ -511,8 +522,8 @@ def test_only_reuses_the_finished_plan(sample_run) -> None:
     """--only in a finished run's folder flies its plan again (read from plan/, not
     optimised anew) and gives that run's row to the bit."""
     _, out = sample_run
-    result = run_cli("dispersions", str(HEAVY), "--samples", "200", "--seed", "7",
-                     "--procedure", "retarget", "--only", "5", "--out", str(out))
+    result = run_cli_in_process("dispersions", str(HEAVY), "--samples", "200", "--seed", "7",
+                                "--procedure", "retarget", "--only", "5", "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert "optimising" not in result.stderr
     expected = _rows(out / "dispersions.h5")

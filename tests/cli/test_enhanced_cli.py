@@ -11,15 +11,15 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.conftest import MISSIONS, run_cli
+from tests.conftest import MISSIONS, run_cli_in_process
 
 
 def test_simulate_enhanced_writes_rotational_histories(tmp_path: Path) -> None:
     import h5py
 
     out = tmp_path / "e.h5"
-    result = run_cli("simulate", str(MISSIONS / "heavy_185km.yaml"), "--model", "enhanced",
-                     "--out", str(out))
+    result = run_cli_in_process("simulate", str(MISSIONS / "heavy_185km.yaml"), "--model",
+                                "enhanced", "--out", str(out))
     assert result.returncode in (0, 1), result.stderr
     with h5py.File(out) as h5:
         group = h5["trajectory"]
@@ -31,8 +31,8 @@ def test_simulate_enhanced_writes_rotational_histories(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_optimize_enhanced_converges_beside_plain(tmp_path: Path) -> None:
-    result = run_cli("optimize", str(MISSIONS / "heavy_185km.yaml"), "--model", "enhanced",
-                     "--out", str(tmp_path))
+    result = run_cli_in_process("optimize", str(MISSIONS / "heavy_185km.yaml"), "--model",
+                                "enhanced", "--out", str(tmp_path))
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["model"] == "enhanced" and report["converged"] is True
@@ -46,16 +46,16 @@ def test_optimize_enhanced_converges_beside_plain(tmp_path: Path) -> None:
 
 def test_enhanced_needs_closed_loop_phases_and_autopilot(tmp_path: Path,
                                                          mission_copy: Path) -> None:
-    result = run_cli("simulate", str(MISSIONS / "small_185km.yaml"), "--model", "enhanced",
-                     "--out", str(tmp_path / "x.h5"))
+    result = run_cli_in_process("simulate", str(MISSIONS / "small_185km.yaml"), "--model",
+                                "enhanced", "--out", str(tmp_path / "x.h5"))
     assert result.returncode == 2
     assert "closed_loop" in result.stderr
     vehicle = mission_copy / "vehicles" / "heavy_titan4_class.yaml"
     data = yaml.safe_load(vehicle.read_text())
     del data["autopilot"]
     vehicle.write_text(yaml.safe_dump(data, sort_keys=False))
-    result = run_cli("simulate", str(mission_copy / "heavy_185km.yaml"), "--model",
-                     "enhanced", "--out", str(tmp_path / "y.h5"))
+    result = run_cli_in_process("simulate", str(mission_copy / "heavy_185km.yaml"), "--model",
+                                "enhanced", "--out", str(tmp_path / "y.h5"))
     assert result.returncode == 2
     assert "autopilot" in result.stderr and str(vehicle) in result.stderr
     assert not (tmp_path / "y.h5").exists()

@@ -60,7 +60,8 @@ def _rows(path: Path) -> dict[str, np.ndarray]:
 @pytest.fixture(scope="module")
 def one_worker(plan: Path, tmp_path_factory: pytest.TempPathFactory):
     out = tmp_path_factory.mktemp("one")
-    result = run_cli("dispersions", *_arguments(plan), "--workers", "1", "--out", str(out))
+    result = run_cli_in_process("dispersions", *_arguments(plan), "--workers", "1", "--out",
+                                str(out))
     assert result.returncode == 0, result.stderr
     return result, out
 
@@ -155,7 +156,7 @@ def test_resume_after_kill_gives_the_uninterrupted_rows(plan: Path, one_worker,
     process.communicate(timeout=AWAIT_S)
     assert not (out / "dispersions.h5").exists()
     gate.unlink()
-    resumed = run_cli("dispersions", *arguments, "--resume")
+    resumed = run_cli_in_process("dispersions", *arguments, "--resume")
     assert resumed.returncode == 0, resumed.stderr
     expected, got = _rows(reference / "dispersions.h5"), _rows(out / "dispersions.h5")
     for name in expected:

@@ -20,7 +20,14 @@ from pathlib import Path
 import pytest
 
 from launchtool.outputs.folder_lock import folder_lock, lock_path
-from tests.conftest import AWAIT_S, MISSIONS, REPO, await_true, one_start_plan, run_cli
+from tests.conftest import (
+    AWAIT_S,
+    MISSIONS,
+    REPO,
+    await_true,
+    one_start_plan,
+    run_cli_in_process,
+)
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 
@@ -35,17 +42,22 @@ def _arguments(plan: Path, out: Path, seed: int = 5) -> list[str]:
             "--steering", str(plan), "--workers", "1", "--out", str(out)]
 
 
-@pytest.fixture
-def held(plan: Path, tmp_path: Path):
-    """A dispersions run into tmp_path/out, waiting on its second chunk: (process, out)."""
-    reference = tmp_path / "reference"
-    result = run_cli("dispersions", *_arguments(plan, reference))
+@pytest.fixture(scope="module")
+def input_hash(plan: Path, tmp_path_factory: pytest.TempPathFactory) -> str:
+    """The input hash of the runs of :func:`_arguments` (seed 5), from a finished run."""
+    reference = tmp_path_factory.mktemp("reference") / "out"
+    result = run_cli_in_process("dispersions", *_arguments(plan, reference))
     assert result.returncode == 0, result.stderr
+    return json.loads((reference / "report.json").read_text())["input_hash"]
+
+
+@pytest.fixture
+def held(plan: Path, input_hash: str, tmp_path: Path):
+    """A dispersions run into tmp_path/out, waiting on its second chunk: (process, out)."""
     out = tmp_path / "out"
     chunks = out / ".chunks"
     chunks.mkdir(parents=True)
-    digest = json.loads((reference / "report.json").read_text())["input_hash"]
-    (chunks / "manifest.json").write_text(json.dumps({"input_hash": digest}) + "\n")
+    (chunks / "manifest.json").write_text(json.dumps({"input_hash": input_hash}) + "\n")
     os.mkfifo(chunks / "chunk_000001.tmp")
     process = subprocess.Popen([sys.executable, "-m", "launchtool.cli", "dispersions",
                                 *_arguments(plan, out), "--resume"], cwd=REPO,
@@ -65,7 +77,7 @@ def test_a_second_run_into_a_running_folder_is_refused(held, plan: Path) -> None
                     ["dispersions", *_arguments(plan, out, seed=6)[:-2], "--samples", "50",
                      "--out", str(out)],
                     ["optimize", str(HEAVY), "--out", str(out)]):
-        result = run_cli(*command)
+        result = run_cli_in_process(*command)
         assert result.returncode == 2, result.stderr
         lines = result.stderr.strip().splitlines()
         assert len(lines) == 1, lines
@@ -82,13 +94,13 @@ def test_a_killed_runs_lock_is_taken_over_and_said_so(held, plan: Path) -> None:
     os.kill(process.pid, signal.SIGKILL)
     process.communicate(timeout=AWAIT_S)
     (out / ".chunks" / "chunk_000001.tmp").unlink()
-    result = run_cli("dispersions", *_arguments(plan, out), "--resume")
+    result = run_cli_in_process("dispersions", *_arguments(plan, out), "--resume")
     assert result.returncode == 0, result.stderr
     assert (f"took over the stale lock of {out}: pid {process.pid} (`launchtool dispersions"
             in result.stderr)
     assert "is no longer running" in result.stderr
     # Released at the end: the next run takes it without a word about a stale lock.
-    again = run_cli("dispersions", *_arguments(plan, out), "--force")
+    again = run_cli_in_process("dispersions", *_arguments(plan, out), "--force")
     assert again.returncode == 0, again.stderr
     assert "stale" not in again.stderr
 

@@ -21,7 +21,15 @@ from launchtool.optimize.driver import RESTORE_ABOVE, optimize, worst_violation
 from launchtool.optimize.nlp import TrajectoryNLP
 from launchtool.optimize.variables import bind_variables, steering_document
 from launchtool.simulation.run import prepare
-from tests.conftest import AWAIT_S, MISSIONS, REPO, LineWatch, await_true, iteration_line, run_cli
+from tests.conftest import (
+    AWAIT_S,
+    MISSIONS,
+    REPO,
+    LineWatch,
+    await_true,
+    iteration_line,
+    run_cli_in_process,
+)
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 STOP_AT = 3  # the iteration after which the deterministic interruptions below stop a solve
@@ -62,7 +70,7 @@ def test_interrupt_outside_the_optimiser_is_one_line(tmp_path: Path) -> None:
     """SIGINT while a dispersion set flies (no best point to keep): one line, exit 130, the
     committed chunks kept for --resume, no final file."""
     plan = tmp_path / "plan"
-    assert run_cli("optimize", str(HEAVY), "--out", str(plan)).returncode == 0
+    assert run_cli_in_process("optimize", str(HEAVY), "--out", str(plan)).returncode == 0
     out = tmp_path / "disp"
     # A set in the mission's own wind (the design-wind plan optimised just above).
     dispersions = tmp_path / "payload.yaml"
@@ -95,7 +103,7 @@ def test_compare_whose_plan_cannot_converge_exits_1_and_writes_the_report(
     data["target"]["tolerances"]["inclination_deg"] = 0.1
     mission.write_text(yaml.safe_dump(data, sort_keys=False))
     out = tmp_path / "cmp"
-    result = run_cli("compare", str(mission), "--out", str(out))
+    result = run_cli_in_process("compare", str(mission), "--out", str(out))
     assert result.returncode == 1, result.stderr
     line = result.stderr.strip().splitlines()[-1]
     assert "did not converge" in line and str(out / "plan_3dof" / "report.md") in line

@@ -122,8 +122,8 @@ def test_two_workers_and_only_give_the_serial_rows(plan, serial, tmp_path: Path)
                      "--out", str(tmp_path / "two"))
     assert result.returncode == 0, result.stderr
     _same_rows(expected, _rows(tmp_path / "two" / "dispersions.h5"))
-    result = run_cli("dispersions", *_arguments(dispersions, plan), "--only", "13",
-                     "--out", str(tmp_path / "only"))
+    result = run_cli_in_process("dispersions", *_arguments(dispersions, plan), "--only", "13",
+                                "--out", str(tmp_path / "only"))
     assert result.returncode == 0, result.stderr
     values = {line.split(" = ")[0].strip(): float(line.split(" = ")[1])
               for line in result.stdout.splitlines() if " = " in line}

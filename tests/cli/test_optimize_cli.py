@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.conftest import MISSIONS, REPO, run_cli
+from tests.conftest import MISSIONS, REPO, run_cli, run_cli_in_process
 from tests.netcdf_support import assert_reads_as_netcdf
 from tests.unit.test_optimize import make_nlp
 
@@ -86,8 +86,8 @@ def test_optimized_steering_replays(heavy_optimize, tmp_path: Path) -> None:
     _, out = heavy_optimize
     report = json.loads((out / "report.json").read_text())
     replay = tmp_path / "replay.h5"
-    result = run_cli("simulate", str(MISSIONS / "heavy_185km.yaml"), "--steering",
-                     str(out / "optimized_steering.yaml"), "--out", str(replay))
+    result = run_cli_in_process("simulate", str(MISSIONS / "heavy_185km.yaml"), "--steering",
+                                str(out / "optimized_steering.yaml"), "--out", str(replay))
     assert result.returncode == 0, result.stderr
     with h5py.File(replay) as h5:
         group = h5["trajectory"]
@@ -104,7 +104,7 @@ def test_poor_initial_guess_still_converges(tmp_path: Path, mission_copy: Path) 
     variable = data["optimization"]["variables"][0]
     variable["initial"] = variable["upper"]
     mission.write_text(yaml.safe_dump(data, sort_keys=False))
-    result = run_cli("optimize", str(mission), "--out", str(tmp_path), "--quiet")
+    result = run_cli_in_process("optimize", str(mission), "--out", str(tmp_path), "--quiet")
     assert result.returncode == 0, result.stderr
     # --quiet: the one-line result alone, no progress.
     assert result.stderr == "" and len(result.stdout.splitlines()) == 1
@@ -116,7 +116,8 @@ def test_poor_initial_guess_still_converges(tmp_path: Path, mission_copy: Path) 
 
 
 def test_optimize_needs_variables(tmp_path: Path) -> None:
-    result = run_cli("optimize", str(MISSIONS / "small_185km.yaml"), "--out", str(tmp_path))
+    result = run_cli_in_process("optimize", str(MISSIONS / "small_185km.yaml"), "--out",
+                                str(tmp_path))
     assert result.returncode == 2
     assert "optimization" in result.stderr and "no optimisation variables" in result.stderr
     assert not (tmp_path / "report.json").exists()
@@ -127,7 +128,7 @@ def test_optimize_bad_variable_target(tmp_path: Path, mission_copy: Path) -> Non
     data = yaml.safe_load(mission.read_text())
     data["optimization"]["variables"][1]["target"] = "srm_late_burn.pitch_deg"
     mission.write_text(yaml.safe_dump(data, sort_keys=False))
-    result = run_cli("optimize", str(mission), "--out", str(tmp_path / "o"))
+    result = run_cli_in_process("optimize", str(mission), "--out", str(tmp_path / "o"))
     assert result.returncode == 2
     line = result.stderr.strip()
     assert "optimization.variables[1].target" in line and "rate_deg_s" in line
@@ -157,7 +158,7 @@ def test_infeasible_target_stops_early_with_the_reason(tmp_path: Path, mission_c
     data["target"]["tolerances"]["inclination_deg"] = 0.1
     data["optimization"]["optimizer"]["method"] = method
     mission.write_text(yaml.safe_dump(data, sort_keys=False))
-    result = run_cli("optimize", str(mission), "--out", str(tmp_path))
+    result = run_cli_in_process("optimize", str(mission), "--out", str(tmp_path))
     assert result.returncode == 1, result.stderr
     assert "Traceback" not in result.stderr
     last = result.stderr.strip().splitlines()[-1]

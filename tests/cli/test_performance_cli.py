@@ -30,8 +30,8 @@ def test_the_payload_at_185_km_gives_the_reserve_back_as_margin(mission_copy: Pa
     """performance at 185 km gives P* with the reserve R held; the mission with payload P*
     and its margin maximised (optimize) keeps R, within 1 kg."""
     mission = mission_copy / "heavy_185km.yaml"
-    sweep = run_cli("performance", str(mission), "--altitude-km", "185", "--reserve-kg",
-                    str(RESERVE_KG), "--out", str(tmp_path / "performance"))
+    sweep = run_cli_in_process("performance", str(mission), "--altitude-km", "185", "--reserve-kg",
+                               str(RESERVE_KG), "--out", str(tmp_path / "performance"))
     assert sweep.returncode == 0, sweep.stderr
     (point,) = _report(tmp_path / "performance")["points"]
     assert point["converged"] and point["inclination_deg"] is None
@@ -42,7 +42,7 @@ def test_the_payload_at_185_km_gives_the_reserve_back_as_margin(mission_copy: Pa
     data = yaml.safe_load(mission.read_text())
     data["payload_mass_kg"] = payload
     mission.write_text(yaml.safe_dump(data, sort_keys=False))
-    optimum = run_cli("optimize", str(mission), "--out", str(tmp_path / "optimize"))
+    optimum = run_cli_in_process("optimize", str(mission), "--out", str(tmp_path / "optimize"))
     assert optimum.returncode == 0, optimum.stderr
     margin = _report(tmp_path / "optimize")["propellant_margin_kg"]
     assert margin == pytest.approx(RESERVE_KG, abs=1.0)
@@ -181,7 +181,7 @@ def test_optimize_with_objective_payload_says_so_everywhere(mission_copy: Path,
     data["optimization"].update({"objective": "payload", "reserve_kg": RESERVE_KG})
     mission.write_text(yaml.safe_dump(data, sort_keys=False))
     out = tmp_path / "optimize"
-    result = run_cli("optimize", str(mission), "--out", str(out))
+    result = run_cli_in_process("optimize", str(mission), "--out", str(out))
     assert result.returncode == 0, result.stderr
     report = _report(out)
     assert report["objective"] == "payload" and report["reserve_kg"] == RESERVE_KG
@@ -197,8 +197,9 @@ def test_optimize_with_objective_payload_says_so_everywhere(mission_copy: Path,
     with h5py.File(out / "trajectory.h5") as h5:
         assert h5.attrs["objective"] == "payload"
         assert h5.attrs["payload_mass_kg"] == pytest.approx(payload, abs=1e-6)
-    replay = run_cli("simulate", str(mission), "--steering", str(out / "optimized_steering.yaml"),
-                     "--out", str(tmp_path / "replay.h5"))
+    replay = run_cli_in_process("simulate", str(mission), "--steering",
+                                str(out / "optimized_steering.yaml"), "--out",
+                                str(tmp_path / "replay.h5"))
     assert replay.returncode == 0, replay.stderr
     margin = float(replay.stdout.split("propellant margin ")[1].split(" kg")[0])
     assert margin == pytest.approx(RESERVE_KG, abs=1.0)
@@ -230,8 +231,9 @@ def test_enhanced_states_what_the_plain_3dof_overstates(tmp_path: Path) -> None:
     optimised in its own model), and its optimum, flown with the pitch loop and its upper
     stage re-optimised, keeps less than the reserve by the paper's margin component (728.5
     kg at the mission's 17.7 t in `compare`)."""
-    result = run_cli("performance", str(HEAVY), "--altitude-km", "185", "--reserve-kg",
-                     str(RESERVE_KG), "--model", "enhanced", "--out", str(tmp_path / "p"))
+    result = run_cli_in_process("performance", str(HEAVY), "--altitude-km", "185", "--reserve-kg",
+                                str(RESERVE_KG), "--model", "enhanced", "--out",
+                                str(tmp_path / "p"))
     assert result.returncode == 0, result.stderr
     (point,) = _report(tmp_path / "p")["points"]
     assert point["converged"] and point["plain_converged"]
