@@ -18,13 +18,17 @@ run: $(STAMP)
 
 # The suite runs in TEST_WORKERS processes (pytest-xdist), a test file per worker at a
 # time; the workers and the commands they start share one numba cache (tests/conftest.py).
+# Bytecode is written even where the environment says not to (PYTHONDONTWRITEBYTECODE):
+# else every test worker, command and pool or Dask worker the suite starts compiles
+# launchtool's source anew (0.15 s of CPU for each process that imports the command
+# line) and pytest rewrites every test module in each worker (3-4 s a worker, measured).
 TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
+	env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 # The fast tier alone (tests/unit: no slow test, no separate command-line process).
 test-unit: $(STAMP)
-	$(BIN)/python -m pytest -q tests/unit
+	env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m pytest -q tests/unit
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_benchmarks.py
