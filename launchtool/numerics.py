@@ -6,14 +6,17 @@ import contextlib
 import hashlib
 import os
 import sys
+import weakref
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit, types
+from llvmlite import binding as llvm
+from numba import _dynfunc, njit, types
 from numba.core.caching import Cache, FunctionCache, IndexDataCacheFile
-from numba.core.codegen import CPUCodeLibrary
+from numba.core.codegen import CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
 from numba.core.cpu import CPUContext
 from numba.core.dispatcher import Dispatcher
+from numba.core.environment import lookup_environment
 from numba.core.registry import CPUDispatcher
 from numba.core.runtime import nrt
 
@@ -169,6 +172,170 @@ CPUCodeLibrary.finalize = _finalize_cold_alone  # type: ignore[method-assign]
 CPUCodeLibrary._optimize_final_module = _optimize_final_module_once  # type: ignore[method-assign]
 
 
+# Numba also makes the machine code of every library as soon as it is optimised, although
+# a function called only from compiled code never runs its own: its callers run the copy
+# linked into theirs. For the hot path that was ~8 s of a first run's ~50 s CPU (the core's
+# machine code made once per level of the call tree). A library of :data:`LINKED_ONLY`
+# is optimised as any, and its module kept for its callers to link, but its machine code
+# is made only when something needs it: a call from Python (its entry point is a stub that
+# makes the code at the first call, then calls it), or a look at its object code. Its numba
+# cache holds its optimised module instead of machine code. An Environment (what compiled
+# code reads of Python objects) that such a library's callers link is set in each module
+# that defines it when that module's machine code is made.
+LINKED_ONLY: set[str] = set()
+_finalize_final_module = CPUCodeLibrary._finalize_final_module
+_finalize_specific = JITCodeLibrary._finalize_specific
+_get_pointer_to_function = JITCodeLibrary.get_pointer_to_function
+_get_compiled_object = CPUCodeLibrary._get_compiled_object
+_serialize_using_object_code = CPUCodeLibrary.serialize_using_object_code
+_unserialize = CPUCodeLibrary._unserialize.__func__
+_get_executable = CPUContext.get_executable
+_set_env = JITCPUCodegen.set_env
+_MACHINE_CODE_PENDING = "_launchtool_machine_code_pending"
+_LINKED_ONLY_KIND = "launchtool-linked-only"  # a cache entry of an optimised module
+
+
+def _pending(library: CPUCodeLibrary) -> bool:
+    return getattr(library, _MACHINE_CODE_PENDING, False)
+
+
+def _finalize_ir_only(library: CPUCodeLibrary) -> None:
+    """Numba's ``_finalize_final_module`` without adding the module to the JIT engine."""
+    library._finalize_dynamic_globals()
+    library._verify_declare_only_symbols()
+    library._final_module._CPUCodeLibrary__library = weakref.proxy(library)  # object hooks
+    setattr(library, _MACHINE_CODE_PENDING, True)
+    library._finalized = True
+
+
+def _finalize_final_module_deferred(library: CPUCodeLibrary) -> None:
+    if library.name in LINKED_ONLY and isinstance(library, JITCodeLibrary):
+        _finalize_ir_only(library)
+    else:
+        _finalize_final_module(library)
+
+
+def make_machine_code(library: CPUCodeLibrary) -> None:
+    """The machine code of a :data:`LINKED_ONLY` library, if not made yet."""
+    if _pending(library):
+        setattr(library, _MACHINE_CODE_PENDING, False)
+        library._codegen._add_module(library._final_module)
+        _finalize_specific(library)
+
+
+def _finalize_specific_with_envs(library: JITCodeLibrary) -> None:
+    _finalize_specific(library)
+    for variable in library._final_module.global_variables:
+        if variable.name.startswith("_ZN08NumbaEnv") and not variable.is_declaration:
+            environment = lookup_environment(variable.name)
+            if environment is not None:
+                library.codegen.set_env(variable.name, environment)
+
+
+def _get_pointer_to_function_made(library: JITCodeLibrary, name: str) -> int:
+    make_machine_code(library)
+    return _get_pointer_to_function(library, name)
+
+
+def _get_compiled_object_made(library: CPUCodeLibrary) -> bytes:
+    make_machine_code(library)
+    return _get_compiled_object(library)
+
+
+def _serialize_linked_only(library: CPUCodeLibrary) -> tuple:
+    library._ensure_finalized()
+    if _pending(library):
+        return (library.name, _LINKED_ONLY_KIND, library._final_module.as_bitcode())
+    return _serialize_using_object_code(library)
+
+
+def _unserialize_linked_only(cls: type, codegen: object, state: tuple) -> CPUCodeLibrary:
+    name, kind, data = state
+    if kind != _LINKED_ONLY_KIND:
+        return _unserialize(cls, codegen, state)
+    library = codegen.create_library(name)
+    library.enable_object_caching()
+    library._final_module = llvm.parse_bitcode(data)
+    _finalize_ir_only(library)
+    return library
+
+
+class _MachineCodeOnFirstCall:
+    """The Python entry point of a library whose machine code is not made yet: makes it at
+    the first call, then calls numba's own entry point."""
+
+    __slots__ = ("_context", "_library", "_fndesc", "_env", "_entry")
+
+    def __init__(self, context: CPUContext, library: CPUCodeLibrary, fndesc: object,
+                 env: object) -> None:
+        self._context, self._library, self._fndesc, self._env = context, library, fndesc, env
+        self._entry = None
+
+    def __call__(self, *args: object, **kwargs: object) -> object:
+        if self._entry is None:
+            self._entry = _get_executable(self._context, self._library, self._fndesc,
+                                          self._env)
+        return self._entry(*args, **kwargs)
+
+
+def _entry_stub(codegen: JITCPUCodegen, target: object) -> int:
+    """Address of a C function of a PyCFunction's signature that calls ``target`` with the
+    call's arguments (``PyObject_Call``: an exception passes through)."""
+    _STUB_TARGETS.append(target)
+    name = f"launchtool_first_call_stub_{len(_STUB_TARGETS)}"
+    module = llvm.parse_assembly(
+        "declare i8* @PyObject_Call(i8*, i8*, i8*)\n"
+        f"define i8* @{name}(i8* %self, i8* %args, i8* %kws) {{\n"
+        f"  %r = call i8* @PyObject_Call(i8* inttoptr (i64 {id(target)} to i8*), "
+        "i8* %args, i8* %kws)\n"
+        "  ret i8* %r\n}\n")
+    module.triple = codegen._llvm_module.triple
+    module.data_layout = codegen._llvm_module.data_layout
+    codegen._engine.add_module(module)
+    codegen._engine.finalize_object()
+    return codegen._engine.get_function_address(name)
+
+
+_STUB_TARGETS: list[object] = []  # kept alive: the stubs call them
+
+
+def _get_executable_deferred(context: CPUContext, library: CPUCodeLibrary, fndesc: object,
+                             env: object) -> object:
+    library._ensure_finalized()
+    if not _pending(library):
+        return _get_executable(context, library, fndesc, env)
+    first_call = _MachineCodeOnFirstCall(context, library, fndesc, env)
+    stub = _entry_stub(library.codegen, first_call)
+    return _dynfunc.make_function(fndesc.lookup_module(), fndesc.qualname.split(".")[-1],
+                                  f"compiled wrapper for {fndesc.qualname!r}", stub, env,
+                                  (library, first_call))
+
+
+def _set_env_where_defined(codegen: JITCPUCodegen, env_name: str, env: object) -> None:
+    # An environment defined only in modules whose machine code is not made yet has no
+    # address; it is set when one is made (_finalize_specific_with_envs).
+    if codegen._engine.is_symbol_defined(env_name):
+        _set_env(codegen, env_name, env)
+
+
+CPUCodeLibrary._finalize_final_module = _finalize_final_module_deferred  # type: ignore[method-assign]
+JITCodeLibrary._finalize_specific = _finalize_specific_with_envs  # type: ignore[method-assign]
+JITCodeLibrary.get_pointer_to_function = _get_pointer_to_function_made  # type: ignore[method-assign]
+CPUCodeLibrary._get_compiled_object = _get_compiled_object_made  # type: ignore[method-assign]
+CPUCodeLibrary.serialize_using_object_code = _serialize_linked_only  # type: ignore[method-assign]
+CPUCodeLibrary._unserialize = classmethod(_unserialize_linked_only)  # type: ignore[method-assign,assignment]
+CPUContext.get_executable = _get_executable_deferred  # type: ignore[method-assign]
+JITCPUCodegen.set_env = _set_env_where_defined  # type: ignore[method-assign]
+
+
+def linked_only(dispatcher: Dispatcher) -> Dispatcher:
+    """Mark a compiled function called only from compiled code: its machine code is made
+    when first needed, not when it is compiled (see :data:`LINKED_ONLY`). Returns the
+    dispatcher."""
+    LINKED_ONLY.add(dispatcher.py_func.__qualname__)
+    return dispatcher
+
+
 def cold(dispatcher: Dispatcher) -> Dispatcher:
     """Mark a compiled function run once a flight: its module is optimised
     before the functions it calls are linked into it, not again with them (see
@@ -315,4 +482,4 @@ def hot(function):
                                targetoptions={"nopython": True, "boundscheck": None,
                                               **HOT_OPTIONS})
     dispatcher.enable_caching()
-    return dispatcher
+    return linked_only(dispatcher)
