@@ -175,14 +175,15 @@ CPUCodeLibrary._optimize_final_module = _optimize_final_module_once  # type: ign
 # Numba also makes the machine code of every library as soon as it is optimised, although
 # a function called only from compiled code never runs its own: its callers run the copy
 # linked into theirs. For the hot path that was ~8 s of a first run's ~50 s CPU (the core's
-# machine code made once per level of the call tree). A library of :data:`LINKED_ONLY`
-# is optimised as any, and its module kept for its callers to link, but its machine code
-# is made only when something needs it: a call from Python (its entry point is a stub that
-# makes the code at the first call, then calls it), or a look at its object code. Its numba
-# cache holds its optimised module instead of machine code. An Environment (what compiled
+# machine code made once per level of the call tree). A library compiled without numba's
+# Python wrapper (:func:`hot`, the overloads' implementations, numba's own helpers) is
+# therefore linked only: optimised as any, its module kept for its callers to link, but
+# its machine code made only when something asks for it (an address, its object code). Its
+# numba cache holds its optimised module instead of machine code. Its Python entry point
+# (which numba makes for every compiled function) is a stub that, called all the same (a
+# test), compiles a twin with a wrapper at the first call. An Environment (what compiled
 # code reads of Python objects) that such a library's callers link is set in each module
 # that defines it when that module's machine code is made.
-LINKED_ONLY: set[str] = set()
 _finalize_final_module = CPUCodeLibrary._finalize_final_module
 _finalize_specific = JITCodeLibrary._finalize_specific
 _get_pointer_to_function = JITCodeLibrary.get_pointer_to_function
@@ -208,15 +209,29 @@ def _finalize_ir_only(library: CPUCodeLibrary) -> None:
     library._finalized = True
 
 
+def _linked_only(library: CPUCodeLibrary) -> bool:
+    """The library holds numba-compiled functions and no Python wrapper of its own (the
+    copies it links from other libraries are not external): numba's runtime library, whose
+    functions compiled code finds by name, is not one."""
+    own = 0
+    for function in library._final_module.functions:
+        if function.is_declaration or function.linkage != llvm.Linkage.external:
+            continue
+        if not function.name.startswith("_ZN") or function.name.startswith("_ZN7cpython"):
+            return False
+        own += 1
+    return own > 0
+
+
 def _finalize_final_module_deferred(library: CPUCodeLibrary) -> None:
-    if library.name in LINKED_ONLY and isinstance(library, JITCodeLibrary):
+    if isinstance(library, JITCodeLibrary) and _linked_only(library):
         _finalize_ir_only(library)
     else:
         _finalize_final_module(library)
 
 
 def make_machine_code(library: CPUCodeLibrary) -> None:
-    """The machine code of a :data:`LINKED_ONLY` library, if not made yet."""
+    """The machine code of a linked-only library, if not made yet."""
     if _pending(library):
         setattr(library, _MACHINE_CODE_PENDING, False)
         library._codegen._add_module(library._final_module)
@@ -260,22 +275,22 @@ def _unserialize_linked_only(cls: type, codegen: object, state: tuple) -> CPUCod
     return library
 
 
-class _MachineCodeOnFirstCall:
-    """The Python entry point of a library whose machine code is not made yet: makes it at
-    the first call, then calls numba's own entry point."""
+class _TwinOnFirstCall:
+    """The Python entry point of a linked-only function, compiled without numba's
+    Python wrapper: at the first call from Python, a twin of the function compiled with
+    one (not cached) and called from then on."""
 
-    __slots__ = ("_context", "_library", "_fndesc", "_env", "_entry")
+    __slots__ = ("_key", "_twin")
 
-    def __init__(self, context: CPUContext, library: CPUCodeLibrary, fndesc: object,
-                 env: object) -> None:
-        self._context, self._library, self._fndesc, self._env = context, library, fndesc, env
-        self._entry = None
+    def __init__(self, key: tuple[str, str]) -> None:
+        self._key = key
+        self._twin: Dispatcher | None = None
 
     def __call__(self, *args: object, **kwargs: object) -> object:
-        if self._entry is None:
-            self._entry = _get_executable(self._context, self._library, self._fndesc,
-                                          self._env)
-        return self._entry(*args, **kwargs)
+        if self._twin is None:
+            self._twin = CPUDispatcher(py_func=_LINKED_ONLY_FUNCTIONS[self._key],
+                                       locals={}, targetoptions=dict(_CALLABLE_OPTIONS))
+        return self._twin(*args, **kwargs)
 
 
 def _entry_stub(codegen: JITCPUCodegen, target: object) -> int:
@@ -304,7 +319,7 @@ def _get_executable_deferred(context: CPUContext, library: CPUCodeLibrary, fndes
     library._ensure_finalized()
     if not _pending(library):
         return _get_executable(context, library, fndesc, env)
-    first_call = _MachineCodeOnFirstCall(context, library, fndesc, env)
+    first_call = _TwinOnFirstCall((fndesc.modname, fndesc.qualname))
     stub = _entry_stub(library.codegen, first_call)
     return _dynfunc.make_function(fndesc.lookup_module(), fndesc.qualname.split(".")[-1],
                                   f"compiled wrapper for {fndesc.qualname!r}", stub, env,
@@ -328,12 +343,7 @@ CPUContext.get_executable = _get_executable_deferred  # type: ignore[method-assi
 JITCPUCodegen.set_env = _set_env_where_defined  # type: ignore[method-assign]
 
 
-def linked_only(dispatcher: Dispatcher) -> Dispatcher:
-    """Mark a compiled function called only from compiled code: its machine code is made
-    when first needed, not when it is compiled (see :data:`LINKED_ONLY`). Returns the
-    dispatcher."""
-    LINKED_ONLY.add(dispatcher.py_func.__qualname__)
-    return dispatcher
+_LINKED_ONLY_FUNCTIONS: dict[tuple[str, str], object] = {}  # (module, qualname): function
 
 
 def cold(dispatcher: Dispatcher) -> Dispatcher:
@@ -450,6 +460,12 @@ REFCOUNT_FREE = True
 
 
 HOT_OPTIONS = {"_nrt": False} if REFCOUNT_FREE else {}
+_CALLABLE_OPTIONS = {"nopython": True, "boundscheck": None, **HOT_OPTIONS}
+# Numba's wrappers that make a compiled function callable from Python (unboxing every
+# array of the records) and from C were a fifth of a first run for functions called only
+# from compiled code.
+_WITHOUT_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+OVERLOAD_OPTIONS = {**HOT_OPTIONS, **_WITHOUT_WRAPPERS}
 
 
 class HotDispatcher(CPUDispatcher):
@@ -474,12 +490,18 @@ def _variable_type(argument_type: types.Type) -> types.Type:
             else argument_type)
 
 
-def hot(function):
+def hot(function=None, *, from_python: bool = False):
     """``njit(cache=True)`` for a hot-path function that allocates nothing: compiled without
     reference counting (see :data:`REFCOUNT_FREE`), once for every integer and boolean
-    argument (:class:`HotDispatcher`)."""
-    dispatcher = HotDispatcher(py_func=function, locals={},
-                               targetoptions={"nopython": True, "boundscheck": None,
-                                              **HOT_OPTIONS})
+    argument (:class:`HotDispatcher`). Called only from compiled code unless
+    ``from_python`` (``@hot(from_python=True)``): compiled without numba's Python wrapper
+    and its machine code made only when needed (linked only: see :func:`make_machine_code`)."""
+    if function is None:
+        return lambda function: hot(function, from_python=from_python)
+    options = dict(_CALLABLE_OPTIONS) if from_python else {**_CALLABLE_OPTIONS,
+                                                           **_WITHOUT_WRAPPERS}
+    dispatcher = HotDispatcher(py_func=function, locals={}, targetoptions=options)
     dispatcher.enable_caching()
-    return linked_only(dispatcher)
+    if not from_python:
+        _LINKED_ONLY_FUNCTIONS[function.__module__, function.__qualname__] = function
+    return dispatcher

@@ -40,7 +40,7 @@ def gravity_eci(r: np.ndarray, mu: float, j2: float, r_ref: float, kind: int, ou
         out[2] = base * z
 
 
-@hot
+@hot(from_python=True)
 def eci_to_ecef(r: np.ndarray, earth_angle_rad: float, out: np.ndarray):
     """Rotate an ECI vector into ECEF, the Earth having turned ``earth_angle_rad``."""
     c = np.cos(earth_angle_rad)
@@ -50,7 +50,7 @@ def eci_to_ecef(r: np.ndarray, earth_angle_rad: float, out: np.ndarray):
     out[2] = r[2]
 
 
-@hot
+@hot(from_python=True)
 def ecef_to_eci(r: np.ndarray, earth_angle_rad: float, out: np.ndarray):
     """Rotate an ECEF vector into ECI (inverse of :func:`eci_to_ecef`)."""
     c = np.cos(earth_angle_rad)
@@ -95,14 +95,14 @@ def geodetic_trig(x: float, y: float, z: float, a: float, f: float):
     return sl, cl, sin_lon, cos_lon, h
 
 
-@hot
+@hot(from_python=True)
 def geodetic_from_ecef(x: float, y: float, z: float, a: float, f: float):
     """Geodetic latitude, longitude (rad) and height (m) from ECEF coordinates."""
     sl, cl, so, co, h = geodetic_trig(x, y, z, a, f)
     return np.arctan2(sl, cl), np.arctan2(so, co), h
 
 
-@hot
+@hot(from_python=True)
 def ecef_from_geodetic(lat: float, lon: float, h: float, a: float, f: float, out: np.ndarray):
     """ECEF position (m) of a geodetic point."""
     e2 = f * (2.0 - f)
@@ -113,7 +113,7 @@ def ecef_from_geodetic(lat: float, lon: float, h: float, a: float, f: float, out
     out[2] = (n * (1.0 - e2) + h) * sl
 
 
-@hot
+@hot(from_python=True)
 def ned_basis_ecef(lat: float, lon: float, north: np.ndarray, east: np.ndarray, down: np.ndarray):
     """Unit vectors of the local north-east-down frame, in ECEF."""
     ned_basis_from_trig(np.sin(lat), np.cos(lat), np.sin(lon), np.cos(lon), north, east, down)

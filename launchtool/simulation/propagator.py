@@ -108,7 +108,7 @@ from launchtool.guidance.phase_start import (
     PS_THETA,
 )
 from launchtool.guidance.steering import LAW_GUIDED, law_of
-from launchtool.numerics import HOT_OPTIONS, cold, copy_into, hot
+from launchtool.numerics import OVERLOAD_OPTIONS, cold, copy_into, hot
 from launchtool.simulation.phases import (
     END_ALTITUDE,
     END_ALTITUDE_ABOVE,
@@ -307,7 +307,7 @@ def rigid_body_derivative(dyn, phase, t, y, ps, dy, aux, work, full):
     """The 6DOF's derivative; compiled only for problems that carry a rigid body."""
 
 
-@overload(rigid_body_derivative, jit_options=HOT_OPTIONS)
+@overload(rigid_body_derivative, jit_options=OVERLOAD_OPTIONS)
 def _rigid_body_derivative(dyn, phase, t, y, ps, dy, aux, work, full):
     if not _carries_rigid_body(dyn):
         return lambda dyn, phase, t, y, ps, dy, aux, work, full: None
@@ -1730,7 +1730,7 @@ def fly_6dof_phase(problem, dyn, phase, t, y, ps, flight, row):
     """:func:`_fly_6dof_phase`; compiled only for problems that carry a rigid body."""
 
 
-@overload(fly_6dof_phase, jit_options=HOT_OPTIONS)
+@overload(fly_6dof_phase, jit_options=OVERLOAD_OPTIONS)
 def _fly_6dof_phase_when_rigid(problem, dyn, phase, t, y, ps, flight, row):
     if not _carries_rigid_body(dyn):
         # A point-mass model (is_rigid_body is false for every phase): never called.
@@ -1746,7 +1746,7 @@ def fly_guided_phase(problem, dyn, phase, t, y, ps, flight, row):
     """:func:`_fly_guided_phase`; compiled only for flights that carry a guidance target."""
 
 
-@overload(fly_guided_phase, jit_options=HOT_OPTIONS)
+@overload(fly_guided_phase, jit_options=OVERLOAD_OPTIONS)
 def _fly_guided_phase_when_guided(problem, dyn, phase, t, y, ps, flight, row):
     if not _carries_guidance(flight):
         # No phase of the mission is guided (steering_record): never called.

@@ -21,7 +21,7 @@ from numba import njit
 
 from launchtool.config.wind import WindProfile
 from launchtool.dynamics import channels
-from launchtool.numerics import HOT_OPTIONS, HotDispatcher, cold
+from launchtool.numerics import HOT_OPTIONS, HotDispatcher, cold, hot
 from launchtool.optimize.variables import CaseBuilder, bind_variables, steering_document
 from launchtool.simulation import propagator
 from launchtool.simulation.batch import propagate_cases
@@ -246,6 +246,32 @@ def test_a_cold_function_is_optimised_before_its_callees_are_linked() -> None:
     assert _linked_cold(1.5) == _linked_warm(1.5) == 6.0
     assert _calls_in(_linked_cold, "_leaf") == 2
     assert _calls_in(_linked_warm, "_leaf") == 0, "the control kept its calls: the check is blind"
+
+
+@hot
+def _hot_leaf(x: float) -> float:
+    return 3.0 * x - 1.0
+
+
+@njit
+def _calls_hot_leaf(x: float) -> float:
+    return _hot_leaf(x) + _hot_leaf(2.0 * x)
+
+
+def test_a_hot_function_makes_no_machine_code_of_its_own_until_called_from_python() -> None:
+    """numerics.hot (linked only): compiled without numba's Python wrapper, and its machine
+    code not made while only compiled code calls it (its caller runs the copy linked into
+    its own); called from Python, it still answers (a twin with a wrapper)."""
+    from launchtool import numerics
+
+    assert _calls_hot_leaf(1.0) == 2.0 + 5.0
+    (leaf,) = _hot_leaf.overloads.values()
+    assert numerics._pending(leaf.library), "the leaf's machine code was made"
+    assert not any(f.name.startswith("_ZN7cpython") for f in leaf.library._final_module.functions)
+    (caller,) = _calls_hot_leaf.overloads.values()
+    assert not numerics._pending(caller.library), "the control made none: the check is blind"
+    assert _hot_leaf(2.0) == 5.0 and _hot_leaf(0.5) == 0.5
+    assert numerics._pending(leaf.library)  # the twin answered
 
 
 def test_compiled_functions_make_their_cache_when_first_used() -> None:

@@ -63,6 +63,43 @@ COMPILED = textwrap.dedent("""
 """)
 
 
+LINKED = textwrap.dedent("""
+    from numba import njit
+    from launchtool.numerics import hot
+
+    @hot
+    def leaf(x):
+        return x * x + 1.0
+
+    @njit(cache=True)
+    def first(x):
+        return leaf(x) + 1.0
+
+    @njit(cache=True)
+    def second(x):
+        return leaf(x) - 1.0
+""")
+
+
+@pytest.mark.slow  # two processes start and compile
+def test_a_linked_only_function_is_cached_as_its_module(tmp_path: Path) -> None:
+    """A hot function (no machine code of its own: numerics.LINKED_ONLY) is cached as its
+    optimised module; a later process loads it from the cache to link it into a caller it
+    compiles, and to call it from Python."""
+    (tmp_path / "linked_leaf.py").write_text(LINKED)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+           "PYTHONPATH": os.pathsep.join((str(REPO), str(tmp_path)))}
+    compile_first = "from linked_leaf import first; print(first(2.0))"
+    done = subprocess.run([sys.executable, "-c", compile_first], env=env, capture_output=True,
+                          text=True, timeout=300, check=True)
+    assert done.stdout.split() == ["6.0"]
+    load_leaf = ("from linked_leaf import leaf, second; print(second(3.0), leaf(0.5), "
+                 "sum(leaf.stats.cache_hits.values()), sum(second.stats.cache_misses.values()))")
+    loaded = subprocess.run([sys.executable, "-c", load_leaf], env=env, capture_output=True,
+                            text=True, timeout=300, check=True)
+    assert loaded.stdout.split() == ["9.0", "1.25", "1", "1"]
+
+
 @pytest.mark.slow  # three processes start and two compile
 def test_two_processes_compiling_one_function_share_its_cache(tmp_path: Path) -> None:
     """Two processes compile two signatures of one cached function into one cache at the
