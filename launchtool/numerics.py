@@ -160,12 +160,29 @@ def _finalize_cold_alone(library: CPUCodeLibrary) -> None:
         finally:
             library._linking_libraries = linking
         library._optimised_alone = True
+        for linked in linking:  # linked as they are: optimised first (see _module_passes)
+            _module_passes(linked)
     _finalize(library)
 
 
 def _optimize_final_module_once(library: CPUCodeLibrary) -> None:
-    if not getattr(library, "_optimised_alone", False):
+    if getattr(library, "_optimised_alone", False):
+        return
+    if isinstance(library, JITCodeLibrary) and _linked_only(library):
+        library._module_passes_pending = True  # see _module_passes
+        return
+    _optimize_final_module(library)
+
+
+def _module_passes(library: CPUCodeLibrary) -> None:
+    """Numba's module passes on a linked-only library's module (itself and everything
+    linked into it), when they have not run. They are left to its callers, which link the
+    module and optimise it whole with themselves anyway; only a cold caller, which does
+    not, or the library's own machine code, runs them here."""
+    if getattr(library, "_module_passes_pending", False):
+        library._module_passes_pending = False
         _optimize_final_module(library)
+        library._shared_module = None  # numba's copy for linking, taken again
 
 
 CPUCodeLibrary.finalize = _finalize_cold_alone  # type: ignore[method-assign]
@@ -177,9 +194,11 @@ CPUCodeLibrary._optimize_final_module = _optimize_final_module_once  # type: ign
 # linked into theirs. For the hot path that was ~8 s of a first run's ~50 s CPU (the core's
 # machine code made once per level of the call tree). A library compiled without numba's
 # Python wrapper (:func:`hot`, the overloads' implementations, numba's own helpers) is
-# therefore linked only: optimised as any, its module kept for its callers to link, but
-# its machine code made only when something asks for it (an address, its object code). Its
-# numba cache holds its optimised module instead of machine code. Its Python entry point
+# therefore linked only: its module kept for its callers to link, its machine code made
+# only when something asks for it (an address, its object code), and numba's module passes
+# left to its callers, which optimise it whole with themselves (again, before: ~4.5 s; a
+# cold caller runs them on it first). Its numba cache holds its module instead of machine
+# code. Its Python entry point
 # (which numba makes for every compiled function) is a stub that, called all the same (a
 # test), compiles a twin with a wrapper at the first call. An Environment (what compiled
 # code reads of Python objects) that such a library's callers link is set in each module
@@ -234,6 +253,7 @@ def make_machine_code(library: CPUCodeLibrary) -> None:
     """The machine code of a linked-only library, if not made yet."""
     if _pending(library):
         setattr(library, _MACHINE_CODE_PENDING, False)
+        _module_passes(library)
         library._codegen._add_module(library._final_module)
         _finalize_specific(library)
 
@@ -260,7 +280,9 @@ def _get_compiled_object_made(library: CPUCodeLibrary) -> bytes:
 def _serialize_linked_only(library: CPUCodeLibrary) -> tuple:
     library._ensure_finalized()
     if _pending(library):
-        return (library.name, _LINKED_ONLY_KIND, library._final_module.as_bitcode())
+        return (library.name, _LINKED_ONLY_KIND,
+                (library._final_module.as_bitcode(),
+                 getattr(library, "_module_passes_pending", False)))
     return _serialize_using_object_code(library)
 
 
@@ -270,7 +292,8 @@ def _unserialize_linked_only(cls: type, codegen: object, state: tuple) -> CPUCod
         return _unserialize(cls, codegen, state)
     library = codegen.create_library(name)
     library.enable_object_caching()
-    library._final_module = llvm.parse_bitcode(data)
+    bitcode, library._module_passes_pending = data
+    library._final_module = llvm.parse_bitcode(bitcode)
     _finalize_ir_only(library)
     return library
 
@@ -288,8 +311,8 @@ class _TwinOnFirstCall:
 
     def __call__(self, *args: object, **kwargs: object) -> object:
         if self._twin is None:
-            self._twin = CPUDispatcher(py_func=_LINKED_ONLY_FUNCTIONS[self._key],
-                                       locals={}, targetoptions=dict(_CALLABLE_OPTIONS))
+            function, options = _LINKED_ONLY_FUNCTIONS[self._key]
+            self._twin = CPUDispatcher(py_func=function, locals={}, targetoptions=options)
         return self._twin(*args, **kwargs)
 
 
@@ -343,7 +366,17 @@ CPUContext.get_executable = _get_executable_deferred  # type: ignore[method-assi
 JITCPUCodegen.set_env = _set_env_where_defined  # type: ignore[method-assign]
 
 
-_LINKED_ONLY_FUNCTIONS: dict[tuple[str, str], object] = {}  # (module, qualname): function
+# (module, qualname): the function and its options with numba's wrappers (its twin's)
+_LINKED_ONLY_FUNCTIONS: dict[tuple[str, str], tuple[object, dict]] = {}
+
+
+def linked_only(function):
+    """``njit(cache=True)`` for a function called only from compiled code: compiled without
+    numba's Python wrapper, its machine code made only when needed (see
+    :func:`make_machine_code`)."""
+    _LINKED_ONLY_FUNCTIONS[function.__module__, function.__qualname__] = (function, {
+        "nopython": True, "boundscheck": None})
+    return njit(cache=True, **_WITHOUT_WRAPPERS)(function)
 
 
 def cold(dispatcher: Dispatcher) -> Dispatcher:
@@ -503,5 +536,6 @@ def hot(function=None, *, from_python: bool = False):
     dispatcher = HotDispatcher(py_func=function, locals={}, targetoptions=options)
     dispatcher.enable_caching()
     if not from_python:
-        _LINKED_ONLY_FUNCTIONS[function.__module__, function.__qualname__] = function
+        _LINKED_ONLY_FUNCTIONS[function.__module__, function.__qualname__] = (
+            function, dict(_CALLABLE_OPTIONS))
     return dispatcher

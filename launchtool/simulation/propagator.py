@@ -108,7 +108,7 @@ from launchtool.guidance.phase_start import (
     PS_THETA,
 )
 from launchtool.guidance.steering import LAW_GUIDED, law_of
-from launchtool.numerics import OVERLOAD_OPTIONS, cold, copy_into, hot
+from launchtool.numerics import OVERLOAD_OPTIONS, cold, copy_into, hot, linked_only
 from launchtool.simulation.phases import (
     END_ALTITUDE,
     END_ALTITUDE_ABOVE,
@@ -259,7 +259,7 @@ class Flight(NamedTuple):
     march_events: np.ndarray  # (N, EV_SIZE)
 
 
-@njit(cache=True)
+@linked_only
 def new_guidance(target: GuidanceTarget | NoGuidance) -> Guidance:
     """The guidance of a flight, not yet engaged."""
     return Guidance(target, np.zeros(GS_SIZE), np.zeros((GW_ROWS, 3)),
@@ -275,7 +275,7 @@ def dynamics_of(problem) -> Dynamics:
                     problem.rigid_body, problem.events)
 
 
-@njit(cache=True)
+@linked_only
 def phase_model(problem, p: int) -> PhaseModel:
     """Phase ``p`` as the scalars the equations of motion read."""
     table = problem.phases
@@ -283,7 +283,7 @@ def phase_model(problem, p: int) -> PhaseModel:
                       law_of(problem.steering, p), phase_stack(problem.propulsion, p))
 
 
-@njit(cache=True)
+@linked_only
 def new_workspace(n_state: int):
     """Scratch arrays of one trajectory: RK4 stages and march buffers, aux at the step start
     and a scratch aux, and the kernels' vector work rows (the 6DOF's held gimbal commands
