@@ -6,14 +6,17 @@ import contextlib
 import hashlib
 import os
 import sys
+import weakref
 from collections.abc import Iterator
 
 import numpy as np
-from numba import njit, types
+from llvmlite import binding as llvm
+from numba import _dynfunc, njit, types
 from numba.core.caching import Cache, FunctionCache, IndexDataCacheFile
-from numba.core.codegen import CPUCodeLibrary
+from numba.core.codegen import CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
 from numba.core.cpu import CPUContext
 from numba.core.dispatcher import Dispatcher
+from numba.core.environment import lookup_environment
 from numba.core.registry import CPUDispatcher
 from numba.core.runtime import nrt
 
@@ -157,16 +160,223 @@ def _finalize_cold_alone(library: CPUCodeLibrary) -> None:
         finally:
             library._linking_libraries = linking
         library._optimised_alone = True
+        for linked in linking:  # linked as they are: optimised first (see _module_passes)
+            _module_passes(linked)
     _finalize(library)
 
 
 def _optimize_final_module_once(library: CPUCodeLibrary) -> None:
-    if not getattr(library, "_optimised_alone", False):
+    if getattr(library, "_optimised_alone", False):
+        return
+    if isinstance(library, JITCodeLibrary) and _linked_only(library):
+        library._module_passes_pending = True  # see _module_passes
+        return
+    _optimize_final_module(library)
+
+
+def _module_passes(library: CPUCodeLibrary) -> None:
+    """Numba's module passes on a linked-only library's module (itself and everything
+    linked into it), when they have not run. They are left to its callers, which link the
+    module and optimise it whole with themselves anyway; only a cold caller, which does
+    not, or the library's own machine code, runs them here."""
+    if getattr(library, "_module_passes_pending", False):
+        library._module_passes_pending = False
         _optimize_final_module(library)
+        library._shared_module = None  # numba's copy for linking, taken again
 
 
 CPUCodeLibrary.finalize = _finalize_cold_alone  # type: ignore[method-assign]
 CPUCodeLibrary._optimize_final_module = _optimize_final_module_once  # type: ignore[method-assign]
+
+
+# Numba also makes the machine code of every library as soon as it is optimised, although
+# a function called only from compiled code never runs its own: its callers run the copy
+# linked into theirs. For the hot path that was ~8 s of a first run's ~50 s CPU (the core's
+# machine code made once per level of the call tree). A library compiled without numba's
+# Python wrapper (:func:`hot`, the overloads' implementations, numba's own helpers) is
+# therefore linked only: its module kept for its callers to link, its machine code made
+# only when something asks for it (an address, its object code), and numba's module passes
+# left to its callers, which optimise it whole with themselves (again, before: ~4.5 s; a
+# cold caller runs them on it first). Its numba cache holds its module instead of machine
+# code. Its Python entry point
+# (which numba makes for every compiled function) is a stub that, called all the same (a
+# test), compiles a twin with a wrapper at the first call. An Environment (what compiled
+# code reads of Python objects) that such a library's callers link is set in each module
+# that defines it when that module's machine code is made.
+_finalize_final_module = CPUCodeLibrary._finalize_final_module
+_finalize_specific = JITCodeLibrary._finalize_specific
+_get_pointer_to_function = JITCodeLibrary.get_pointer_to_function
+_get_compiled_object = CPUCodeLibrary._get_compiled_object
+_serialize_using_object_code = CPUCodeLibrary.serialize_using_object_code
+_unserialize = CPUCodeLibrary._unserialize.__func__
+_get_executable = CPUContext.get_executable
+_set_env = JITCPUCodegen.set_env
+_MACHINE_CODE_PENDING = "_launchtool_machine_code_pending"
+_LINKED_ONLY_KIND = "launchtool-linked-only"  # a cache entry of an optimised module
+
+
+def _pending(library: CPUCodeLibrary) -> bool:
+    return getattr(library, _MACHINE_CODE_PENDING, False)
+
+
+def _finalize_ir_only(library: CPUCodeLibrary) -> None:
+    """Numba's ``_finalize_final_module`` without adding the module to the JIT engine."""
+    library._finalize_dynamic_globals()
+    library._verify_declare_only_symbols()
+    library._final_module._CPUCodeLibrary__library = weakref.proxy(library)  # object hooks
+    setattr(library, _MACHINE_CODE_PENDING, True)
+    library._finalized = True
+
+
+def _linked_only(library: CPUCodeLibrary) -> bool:
+    """The library holds numba-compiled functions and no Python wrapper of its own (the
+    copies it links from other libraries are not external): numba's runtime library, whose
+    functions compiled code finds by name, is not one."""
+    own = 0
+    for function in library._final_module.functions:
+        if function.is_declaration or function.linkage != llvm.Linkage.external:
+            continue
+        if not function.name.startswith("_ZN") or function.name.startswith("_ZN7cpython"):
+            return False
+        own += 1
+    return own > 0
+
+
+def _finalize_final_module_deferred(library: CPUCodeLibrary) -> None:
+    if isinstance(library, JITCodeLibrary) and _linked_only(library):
+        _finalize_ir_only(library)
+    else:
+        _finalize_final_module(library)
+
+
+def make_machine_code(library: CPUCodeLibrary) -> None:
+    """The machine code of a linked-only library, if not made yet."""
+    if _pending(library):
+        setattr(library, _MACHINE_CODE_PENDING, False)
+        _module_passes(library)
+        library._codegen._add_module(library._final_module)
+        _finalize_specific(library)
+
+
+def _finalize_specific_with_envs(library: JITCodeLibrary) -> None:
+    _finalize_specific(library)
+    for variable in library._final_module.global_variables:
+        if variable.name.startswith("_ZN08NumbaEnv") and not variable.is_declaration:
+            environment = lookup_environment(variable.name)
+            if environment is not None:
+                library.codegen.set_env(variable.name, environment)
+
+
+def _get_pointer_to_function_made(library: JITCodeLibrary, name: str) -> int:
+    make_machine_code(library)
+    return _get_pointer_to_function(library, name)
+
+
+def _get_compiled_object_made(library: CPUCodeLibrary) -> bytes:
+    make_machine_code(library)
+    return _get_compiled_object(library)
+
+
+def _serialize_linked_only(library: CPUCodeLibrary) -> tuple:
+    library._ensure_finalized()
+    if _pending(library):
+        return (library.name, _LINKED_ONLY_KIND,
+                (library._final_module.as_bitcode(),
+                 getattr(library, "_module_passes_pending", False)))
+    return _serialize_using_object_code(library)
+
+
+def _unserialize_linked_only(cls: type, codegen: object, state: tuple) -> CPUCodeLibrary:
+    name, kind, data = state
+    if kind != _LINKED_ONLY_KIND:
+        return _unserialize(cls, codegen, state)
+    library = codegen.create_library(name)
+    library.enable_object_caching()
+    bitcode, library._module_passes_pending = data
+    library._final_module = llvm.parse_bitcode(bitcode)
+    _finalize_ir_only(library)
+    return library
+
+
+class _TwinOnFirstCall:
+    """The Python entry point of a linked-only function, compiled without numba's
+    Python wrapper: at the first call from Python, a twin of the function compiled with
+    one (not cached) and called from then on."""
+
+    __slots__ = ("_key", "_twin")
+
+    def __init__(self, key: tuple[str, str]) -> None:
+        self._key = key
+        self._twin: Dispatcher | None = None
+
+    def __call__(self, *args: object, **kwargs: object) -> object:
+        if self._twin is None:
+            function, options = _LINKED_ONLY_FUNCTIONS[self._key]
+            self._twin = CPUDispatcher(py_func=function, locals={}, targetoptions=options)
+        return self._twin(*args, **kwargs)
+
+
+def _entry_stub(codegen: JITCPUCodegen, target: object) -> int:
+    """Address of a C function of a PyCFunction's signature that calls ``target`` with the
+    call's arguments (``PyObject_Call``: an exception passes through)."""
+    _STUB_TARGETS.append(target)
+    name = f"launchtool_first_call_stub_{len(_STUB_TARGETS)}"
+    module = llvm.parse_assembly(
+        "declare i8* @PyObject_Call(i8*, i8*, i8*)\n"
+        f"define i8* @{name}(i8* %self, i8* %args, i8* %kws) {{\n"
+        f"  %r = call i8* @PyObject_Call(i8* inttoptr (i64 {id(target)} to i8*), "
+        "i8* %args, i8* %kws)\n"
+        "  ret i8* %r\n}\n")
+    module.triple = codegen._llvm_module.triple
+    module.data_layout = codegen._llvm_module.data_layout
+    codegen._engine.add_module(module)
+    codegen._engine.finalize_object()
+    return codegen._engine.get_function_address(name)
+
+
+_STUB_TARGETS: list[object] = []  # kept alive: the stubs call them
+
+
+def _get_executable_deferred(context: CPUContext, library: CPUCodeLibrary, fndesc: object,
+                             env: object) -> object:
+    library._ensure_finalized()
+    if not _pending(library):
+        return _get_executable(context, library, fndesc, env)
+    first_call = _TwinOnFirstCall((fndesc.modname, fndesc.qualname))
+    stub = _entry_stub(library.codegen, first_call)
+    return _dynfunc.make_function(fndesc.lookup_module(), fndesc.qualname.split(".")[-1],
+                                  f"compiled wrapper for {fndesc.qualname!r}", stub, env,
+                                  (library, first_call))
+
+
+def _set_env_where_defined(codegen: JITCPUCodegen, env_name: str, env: object) -> None:
+    # An environment defined only in modules whose machine code is not made yet has no
+    # address; it is set when one is made (_finalize_specific_with_envs).
+    if codegen._engine.is_symbol_defined(env_name):
+        _set_env(codegen, env_name, env)
+
+
+CPUCodeLibrary._finalize_final_module = _finalize_final_module_deferred  # type: ignore[method-assign]
+JITCodeLibrary._finalize_specific = _finalize_specific_with_envs  # type: ignore[method-assign]
+JITCodeLibrary.get_pointer_to_function = _get_pointer_to_function_made  # type: ignore[method-assign]
+CPUCodeLibrary._get_compiled_object = _get_compiled_object_made  # type: ignore[method-assign]
+CPUCodeLibrary.serialize_using_object_code = _serialize_linked_only  # type: ignore[method-assign]
+CPUCodeLibrary._unserialize = classmethod(_unserialize_linked_only)  # type: ignore[method-assign,assignment]
+CPUContext.get_executable = _get_executable_deferred  # type: ignore[method-assign]
+JITCPUCodegen.set_env = _set_env_where_defined  # type: ignore[method-assign]
+
+
+# (module, qualname): the function and its options with numba's wrappers (its twin's)
+_LINKED_ONLY_FUNCTIONS: dict[tuple[str, str], tuple[object, dict]] = {}
+
+
+def linked_only(function):
+    """``njit(cache=True)`` for a function called only from compiled code: compiled without
+    numba's Python wrapper, its machine code made only when needed (see
+    :func:`make_machine_code`)."""
+    _LINKED_ONLY_FUNCTIONS[function.__module__, function.__qualname__] = (function, {
+        "nopython": True, "boundscheck": None})
+    return njit(cache=True, **_WITHOUT_WRAPPERS)(function)
 
 
 def cold(dispatcher: Dispatcher) -> Dispatcher:
@@ -283,6 +493,12 @@ REFCOUNT_FREE = True
 
 
 HOT_OPTIONS = {"_nrt": False} if REFCOUNT_FREE else {}
+_CALLABLE_OPTIONS = {"nopython": True, "boundscheck": None, **HOT_OPTIONS}
+# Numba's wrappers that make a compiled function callable from Python (unboxing every
+# array of the records) and from C were a fifth of a first run for functions called only
+# from compiled code.
+_WITHOUT_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+OVERLOAD_OPTIONS = {**HOT_OPTIONS, **_WITHOUT_WRAPPERS}
 
 
 class HotDispatcher(CPUDispatcher):
@@ -307,12 +523,19 @@ def _variable_type(argument_type: types.Type) -> types.Type:
             else argument_type)
 
 
-def hot(function):
+def hot(function=None, *, from_python: bool = False):
     """``njit(cache=True)`` for a hot-path function that allocates nothing: compiled without
     reference counting (see :data:`REFCOUNT_FREE`), once for every integer and boolean
-    argument (:class:`HotDispatcher`)."""
-    dispatcher = HotDispatcher(py_func=function, locals={},
-                               targetoptions={"nopython": True, "boundscheck": None,
-                                              **HOT_OPTIONS})
+    argument (:class:`HotDispatcher`). Called only from compiled code unless
+    ``from_python`` (``@hot(from_python=True)``): compiled without numba's Python wrapper
+    and its machine code made only when needed (linked only: see :func:`make_machine_code`)."""
+    if function is None:
+        return lambda function: hot(function, from_python=from_python)
+    options = dict(_CALLABLE_OPTIONS) if from_python else {**_CALLABLE_OPTIONS,
+                                                           **_WITHOUT_WRAPPERS}
+    dispatcher = HotDispatcher(py_func=function, locals={}, targetoptions=options)
     dispatcher.enable_caching()
+    if not from_python:
+        _LINKED_ONLY_FUNCTIONS[function.__module__, function.__qualname__] = (
+            function, dict(_CALLABLE_OPTIONS))
     return dispatcher
