@@ -193,7 +193,7 @@ def dcm_to_quaternion(m: np.ndarray) -> np.ndarray:
     return q
 
 
-@hot
+@hot(from_python=True)  # also the 6DOF's initial attitude (simulation/records.py)
 def command_frame(theta: float, psi: float, frame: np.ndarray, out: np.ndarray):
     """Commanded body axes (columns x, y, z in ECI) for launch-frame pitch and yaw: x along
     the commanded axis, y horizontal to its right, z = x cross y (zero roll)."""
