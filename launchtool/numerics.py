@@ -298,10 +298,22 @@ def _unserialize_linked_only(cls: type, codegen: object, state: tuple) -> CPUCod
     return library
 
 
+class _TwinCache(FunctionCache):
+    """A twin's numba cache: the function's own folder, under index and data names of its
+    own (the twin's compiled code has numba's wrappers, the function's has not: one index
+    would give either the other's code)."""
+
+    def __init__(self, py_func: object) -> None:
+        super().__init__(py_func)
+        self._cache_file = IndexDataCacheFile(
+            cache_path=self._cache_path, filename_base=f"{self._impl.filename_base}-twin",
+            source_stamp=self._impl.locator.get_source_stamp())
+
+
 class _TwinOnFirstCall:
     """The Python entry point of a linked-only function, compiled without numba's
     Python wrapper: at the first call from Python, a twin of the function compiled with
-    one (not cached) and called from then on."""
+    one (cached beside the function's, :class:`_TwinCache`) and called from then on."""
 
     __slots__ = ("_key", "_twin")
 
@@ -313,6 +325,8 @@ class _TwinOnFirstCall:
         if self._twin is None:
             function, options = _LINKED_ONLY_FUNCTIONS[self._key]
             self._twin = CPUDispatcher(py_func=function, locals={}, targetoptions=options)
+            self._twin._cache = _TwinCache(function)
+            TWINS[self._key] = self._twin
         return self._twin(*args, **kwargs)
 
 
@@ -335,6 +349,7 @@ def _entry_stub(codegen: JITCPUCodegen, target: object) -> int:
 
 
 _STUB_TARGETS: list[object] = []  # kept alive: the stubs call them
+TWINS: dict[tuple[str, str], Dispatcher] = {}  # (module, qualname): the twins made so far
 
 
 def _get_executable_deferred(context: CPUContext, library: CPUCodeLibrary, fndesc: object,

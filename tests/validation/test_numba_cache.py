@@ -98,6 +98,15 @@ def test_a_linked_only_function_is_cached_as_its_module(tmp_path: Path) -> None:
     loaded = subprocess.run([sys.executable, "-c", load_leaf], env=env, capture_output=True,
                             text=True, timeout=300, check=True)
     assert loaded.stdout.split() == ["9.0", "1.25", "1", "1"]
+    # Its twin (with numba's wrappers, for the call from Python) was cached under names of
+    # its own: a third process loads it, compiling nothing.
+    load_twin = ("from launchtool import numerics; from linked_leaf import leaf; "
+                 "print(leaf(0.5), sum(numerics.TWINS['linked_leaf', 'leaf'].stats"
+                 ".cache_hits.values()), sum(numerics.TWINS['linked_leaf', 'leaf'].stats"
+                 ".cache_misses.values()))")
+    twin = subprocess.run([sys.executable, "-c", load_twin], env=env, capture_output=True,
+                          text=True, timeout=300, check=True)
+    assert twin.stdout.split() == ["1.25", "1", "0"]
 
 
 @pytest.mark.slow  # three processes start and two compile
