@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
@@ -53,12 +54,17 @@ from launchtool.dispersions.statistics import (
     insertion_error_summary,
 )
 from launchtool.errors import InputError
-from launchtool.optimize.driver import OptimizationResult, solve_locally
+from launchtool.optimize.driver import OptimizationResult, solve_locally, worst_violation
+from launchtool.optimize.nlp import Counters
 from launchtool.optimize.upper_stage import (
+    PLACARD_NAMES,
+    OptimumSensitivity,
     UpperStageStart,
     feasible,
     first_open_phase,
+    optimum_sensitivity,
     replan_by_continuation,
+    solve_from,
     upper_stage_nlp,
     with_guided_upper_stage,
 )
@@ -274,10 +280,11 @@ class Retarget(Procedure):
 
     name = "retarget"
     description = ("every sample flies its first stage on the nominal steering, then its "
-                   "upper-stage steering is re-optimised (3DOF, warm-started from the plan, "
-                   "or reached by continuation from the plan's own hand-over when that does "
-                   "not converge) from its own hand-over, maximising the margin subject to "
-                   "the target and the placards")
+                   "upper-stage steering is re-optimised (3DOF, started from the plan's "
+                   "optimum corrected to first order for the sample's hand-over, or reached "
+                   "by continuation from the plan's own hand-over when that does not "
+                   "converge) from its own hand-over, maximising the margin subject to the "
+                   "target and the placards")
     success = SuccessRule("inserted with propellant left, every target condition within "
                           "tolerance and the re-plan within the placards", requires_target=True,
                           requires_column="replan_placards_held")
@@ -324,50 +331,68 @@ class Retarget(Procedure):
         return SampleFlight(RetargetResult(**vars(result)) if not isinstance(
             result, RetargetResult) else result, flight)
 
+    @cached_property
+    def sensitivity(self) -> OptimumSensitivity | None:
+        """The upper stage's optimum at the plan's hand-over (the plan's vehicle) and its
+        first-order change with the hand-over: computed once, by the first re-plan (the
+        undispersed sample every run flies before its workers start, which then inherit
+        it). None: no plan hand-over, or no optimum there."""
+        if self.plan_start is None:
+            return None
+        return optimum_sensitivity(self.upper_problem, self.upper_info, self.handover_phase,
+                                   self.plan_start, self.settings)
+
     def _retarget(self, values: np.ndarray | None, flight: Trajectory, result: SampleResult
                   ) -> RetargetResult:
-        """Re-solve the upper stage from this sample's hand-over (its own vehicle): warm-
-        started from the plan's values, and, when that does not converge with propellant
-        left (or that start does not even cut off there), by continuation from the plan's
-        own hand-over (the better of the two re-plans that hold the placards, else one that
-        meets the target beyond them)."""
+        """Re-solve the upper stage from this sample's hand-over (its own vehicle): one
+        local solve (restored first) from the plan's optimum corrected to first order for
+        this hand-over; when that does not converge, once more with the placards left out
+        (a re-plan that meets the target only beyond one, or the optimum itself when its
+        flight holds them); when that does not converge either, or the first keeps no
+        propellant, by continuation from the plan's own hand-over (the better of the
+        re-plans that hold the placards). Without a known plan hand-over, a warm start
+        from the plan's values."""
         upper = self.upper_problem if values is None else apply_inputs(
             self.upper_problem, self.upper_info, self.upper_inputs, values)
         start = UpperStageStart.of(flight, self.handover_phase, upper)
-        nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, {})
-        solved: OptimizationResult | None = None
-        iterations, held = 0, True
-        # From a start that does not even cut off (it dives back into the air and
-        # impacts) the warm-started solve has no usable gradient: the continuation goes
-        # first, the warm start only where that does not reach a re-plan within the
-        # placards (the same choice between the two as when the warm start goes first).
-        # The start's flight is the solves' first (flown once).
-        initial = nlp.evaluate(nlp.full_x(nlp.scaled_start())[None])[0]
-        skipped = self.plan_start is not None and not initial.status.cut_off
-        if not skipped:
-            solved = solve_locally(nlp, self.settings, initial=initial,
-                                   first_order=False)
-            iterations = solved.iterations
-        if self.plan_start is not None and not (solved is not None and feasible(solved)
-                                                and solved.evaluation.margin_kg >= 0.0):
+        sensitivity = self.sensitivity
+        if sensitivity is None:
+            nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, {})
+            counters = nlp.counters
+            solved = solve_locally(nlp, self.settings, first_order=False)
+        else:
+            # The optimum moves smoothly with the hand-over, and a prediction of it starts
+            # even a low hand-over's upper stage on an ascent (from the plan's values it
+            # dives back into the air): the solve converges where the warm start from the
+            # plan's values failed or impacted (docs/dispersions.md, What a re-plan costs).
+            counters = Counters()
+            solved = solve_from(upper, self.upper_info, start, self.handover_phase,
+                                sensitivity.predicted(start), self.settings, counters)
+        iterations, held = solved.iterations, True
+        if sensitivity is not None and not feasible(solved):
+            # Most such samples hand over so low that their upper stage meets the target
+            # only beyond a placard (q-alpha): the relaxed solve from where this one
+            # stopped gives the re-plan the continuation's halved steps reached last.
+            relaxed = solve_from(upper, self.upper_info, start, self.handover_phase,
+                                 solved.x, self.settings, counters, without=PLACARD_NAMES)
+            iterations += relaxed.iterations
+            if feasible(relaxed, placards=False):
+                solved, held = relaxed, worst_violation(relaxed.evaluation) <= 1.0
+        if sensitivity is not None and self.plan_start is not None and not (
+                feasible(solved, placards=held)
+                and (not held or solved.evaluation.margin_kg >= 0.0)):
             replan = replan_by_continuation(
-                upper, self.upper_info, self.handover_phase, self.plan_start, nlp.x_initial,
-                start, self.settings, nlp.counters)
+                upper, self.upper_info, self.handover_phase, self.plan_start, sensitivity.x,
+                start, self.settings, counters)
             if replan is not None:
                 iterations += replan.iterations
-                if replan.fraction >= 1.0 and (solved is None or _better(
-                        replan.result, replan.placards_held, solved)):
+                if replan.fraction >= 1.0 and _better(replan.result, replan.placards_held,
+                                                      solved):
                     solved, held = replan.result, replan.placards_held
-        if skipped and (solved is None or not held):
-            direct = solve_locally(nlp, self.settings, initial=initial, first_order=False)
-            iterations += direct.iterations
-            if solved is None or not _better(solved, held, direct):
-                solved, held = direct, True
-        assert solved is not None
         evaluation = solved.evaluation
         result = RetargetResult(**vars(result), placards_held=None)
         result = replace(result, retarget_iterations=iterations,
-                         trajectories=1 + nlp.counters.trajectories)
+                         trajectories=1 + counters.trajectories)
         # A converged re-plan whose final burn is cut off, in orbit or not, within the
         # placards it was solved under: one that gets there only past an empty tank is
         # propellant_depleted (a physical failure).

@@ -1,9 +1,10 @@
 """The upper stage of a mission: the phases after first-stage (closed-loop) flight.
 
 - The upper-stage NLP re-optimises their steering from the state a flight hands over there
-  (`compare` per model, `dispersions --mode retarget` per sample);
-  :func:`replan_by_continuation` walks a re-plan there from a hand-over whose optimum is
-  known (the plan's) when a warm start from the plan's values does not converge.
+  (`compare` per model, `dispersions --mode retarget` per sample): a re-plan starts from
+  the plan's optimum corrected to first order for the sample's hand-over
+  (:func:`optimum_sensitivity`), and :func:`replan_by_continuation` walks it there from a
+  hand-over whose optimum is known (the plan's) when that does not converge.
 - :func:`with_guided_upper_stage` makes them guided (`dispersions --mode guided`, the day's
   first-stage design of :mod:`launchtool.optimize.day_of_launch`).
 """
@@ -46,6 +47,20 @@ class UpperStageStart:
     def of(cls, trajectory: Trajectory, phase: int, problem: Problem) -> UpperStageStart:
         """Where ``trajectory`` starts ``phase``, in ``problem``'s point-mass layout."""
         return cls(*handover_at(trajectory, phase, problem))
+
+    def parameters(self) -> np.ndarray:
+        """The start as one vector: the state, then time, pitch and yaw (what
+        :meth:`toward` interpolates)."""
+        return np.concatenate([self.handover.state,
+                               [self.handover.time_s, self.pitch_rad, self.yaw_rad]])
+
+    def with_parameters(self, parameters: np.ndarray) -> UpperStageStart:
+        """This start with :meth:`parameters` ``parameters`` instead (ignition times and
+        fired events kept)."""
+        n = self.handover.state.size
+        return UpperStageStart(replace(self.handover, state=np.array(parameters[:n]),
+                                       time_s=float(parameters[n])),
+                               float(parameters[n + 1]), float(parameters[n + 2]))
 
     def toward(self, other: UpperStageStart, fraction: float) -> UpperStageStart:
         """The start a ``fraction`` of the way from this one to ``other``: state, time,
@@ -161,7 +176,7 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
             # (seed 7's sample 47, to its best optimum).
             step *= 0.5
             continue
-        result = _solve_from(problem, info, known.toward(target, trial), phase,
+        result = solve_from(problem, info, known.toward(target, trial), phase,
                              predicted(solved, trial, x), settings, counters)
         iterations += result.iterations
         if feasible(result):
@@ -174,7 +189,7 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
             if trial < 1.0:
                 failed.add(trial)
             step *= 0.5
-    relaxed = _solve_from(problem, info, target, phase, x, settings, counters,
+    relaxed = solve_from(problem, info, target, phase, x, settings, counters,
                           without=PLACARD_NAMES)
     iterations += relaxed.iterations
     if feasible(relaxed, placards=False):
@@ -183,6 +198,67 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
         return Replan(relaxed, 1.0, iterations,
                       placards_held=worst_violation(relaxed.evaluation) <= 1.0)
     return None if last is None else Replan(last, fraction, iterations)
+
+
+# The steps of the hand-over by which the optimum's sensitivity is differenced: large
+# enough that the optimum moves well beyond the solves' tolerance (~1e-6 scaled), small
+# beside the samples' spread (their hand-overs differ by km and tens of m/s).
+SENSITIVITY_POSITION_STEP_M = 1000.0
+SENSITIVITY_VELOCITY_STEP_MPS = 10.0
+SENSITIVITY_PROPELLANT_STEP_KG = 500.0  # of an element with more than twice this left
+SENSITIVITY_TIME_STEP_S = 1.0
+SENSITIVITY_ANGLE_STEP_RAD = 0.01
+
+
+@dataclass(frozen=True)
+class OptimumSensitivity:
+    """The upper stage's optimum at a known start and its first-order change with the
+    start: ``x`` (every variable, physical units) at the start of :meth:`parameters`
+    ``parameters``, ``jacobian`` d x / d parameters (a column of zeros: a parameter not
+    differenced, or whose perturbed solve did not converge)."""
+
+    parameters: np.ndarray
+    x: np.ndarray
+    jacobian: np.ndarray
+
+    def predicted(self, start: UpperStageStart) -> np.ndarray:
+        """The optimum predicted at ``start``: ``x`` corrected to first order."""
+        return self.x + self.jacobian @ (start.parameters() - self.parameters)
+
+
+def optimum_sensitivity(problem: Problem, info: ProblemInfo, phase: int,
+                        known: UpperStageStart, settings: OptimizerSettings,
+                        counters: Counters | None = None) -> OptimumSensitivity | None:
+    """The optimum at ``known`` (solved from the mission's values) and its sensitivity to
+    the start, by forward differences of solves at starts stepped in one parameter each
+    (position, velocity, the propellant of elements with some left, time, pitch and yaw),
+    each from that optimum. About 250 flights on the sample mission, once per run: a
+    sample's re-plan started at the prediction converges where a warm start from the
+    plan's values fails or impacts (docs/dispersions.md). None: the optimum at ``known``
+    did not converge."""
+    counters = counters or Counters()
+    nlp, _ = upper_stage_nlp_from(problem, info, known, phase, {}, counters)
+    optimum = solve_from(problem, info, known, phase, nlp.x_initial, settings, counters)
+    if not feasible(optimum):
+        return None
+    origin = known.parameters()
+    layout = problem.layout
+    n = known.handover.state.size
+    steps = np.zeros(origin.size)
+    steps[0:3], steps[3:6] = SENSITIVITY_POSITION_STEP_M, SENSITIVITY_VELOCITY_STEP_MPS
+    propellant = slice(layout.propellant, layout.propellant + layout.n_elements)
+    steps[propellant] = np.where(origin[propellant] > 2.0 * SENSITIVITY_PROPELLANT_STEP_KG,
+                                 SENSITIVITY_PROPELLANT_STEP_KG, 0.0)
+    steps[n], steps[n + 1:n + 3] = SENSITIVITY_TIME_STEP_S, SENSITIVITY_ANGLE_STEP_RAD
+    jacobian = np.zeros((optimum.x.size, origin.size))
+    for j in np.flatnonzero(steps):
+        stepped = origin.copy()
+        stepped[j] += steps[j]
+        moved = solve_from(problem, info, known.with_parameters(stepped), phase, optimum.x,
+                           settings, counters)
+        if feasible(moved):
+            jacobian[:, j] = (moved.x - optimum.x) / steps[j]
+    return OptimumSensitivity(origin, optimum.x, jacobian)
 
 
 def predicted(solved: list[tuple[float, np.ndarray]], fraction: float, x: np.ndarray
@@ -199,9 +275,9 @@ def predicted(solved: list[tuple[float, np.ndarray]], fraction: float, x: np.nda
     return x_b + (x_b - x_a) * ((fraction - f_b) / (f_b - f_a))
 
 
-def _solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, phase: int,
-                x: np.ndarray, settings: OptimizerSettings, counters: Counters,
-                without: frozenset[str] = frozenset()) -> OptimizationResult:
+def solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, phase: int,
+               x: np.ndarray, settings: OptimizerSettings, counters: Counters,
+               without: frozenset[str] = frozenset()) -> OptimizationResult:
     """One local solve of the upper stage from ``start``, its variables started at ``x``
     (held within their bounds), with the constraints named in ``without`` left out of the
     NLP (reports still see them)."""

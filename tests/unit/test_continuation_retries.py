@@ -32,7 +32,7 @@ def _solves(monkeypatch: pytest.MonkeyPatch, failing: set[float]) -> list[object
                                converged=bool(without) or fraction not in failing,
                                evaluation=None)
 
-    monkeypatch.setattr(upper_stage, "_solve_from", solve_from)
+    monkeypatch.setattr(upper_stage, "solve_from", solve_from)
     monkeypatch.setattr(upper_stage, "feasible", lambda result, placards=True:
                         result.converged)
     monkeypatch.setattr(upper_stage, "worst_violation", lambda evaluation: 0.0)
