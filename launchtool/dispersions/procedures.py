@@ -65,6 +65,7 @@ from launchtool.optimize.upper_stage import (
     optimum_sensitivity,
     replan_by_continuation,
     solve_from,
+    stopped_short,
     upper_stage_nlp,
     with_guided_upper_stage,
 )
@@ -367,7 +368,8 @@ class Retarget(Procedure):
             # plan's values failed or impacted (docs/dispersions.md, What a re-plan costs).
             counters = Counters()
             solved = solve_from(upper, self.upper_info, start, self.handover_phase,
-                                sensitivity.predicted(start), self.settings, counters)
+                                sensitivity.predicted(start), self.settings, counters,
+                                first_order=True)
         iterations, held = solved.iterations, True
         if sensitivity is not None and not feasible(solved):
             # Most such samples hand over so low that their upper stage meets the target
@@ -378,9 +380,11 @@ class Retarget(Procedure):
             iterations += relaxed.iterations
             if feasible(relaxed, placards=False):
                 solved, held = relaxed, worst_violation(relaxed.evaluation) <= 1.0
-        if sensitivity is not None and self.plan_start is not None and not (
-                feasible(solved, placards=held)
-                and (not held or solved.evaluation.margin_kg >= 0.0)):
+        # The continuation also where the first solve keeps no propellant (it may reach a
+        # better optimum) or stopped short of its optimum.
+        answered = feasible(solved, placards=held) and not stopped_short(solved) and (
+            not held or solved.evaluation.margin_kg >= 0.0)
+        if sensitivity is not None and self.plan_start is not None and not answered:
             replan = replan_by_continuation(
                 upper, self.upper_info, self.handover_phase, self.plan_start, sensitivity.x,
                 start, self.settings, counters)

@@ -277,16 +277,33 @@ def predicted(solved: list[tuple[float, np.ndarray]], fraction: float, x: np.nda
 
 def solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, phase: int,
                x: np.ndarray, settings: OptimizerSettings, counters: Counters,
-               without: frozenset[str] = frozenset()) -> OptimizationResult:
+               without: frozenset[str] = frozenset(), first_order: bool = False
+               ) -> OptimizationResult:
     """One local solve of the upper stage from ``start``, its variables started at ``x``
     (held within their bounds), with the constraints named in ``without`` left out of the
-    NLP (reports still see them)."""
+    NLP (reports still see them); ``first_order``: with the optimum's first-order
+    optimality (``solve_locally``)."""
     # Built at x directly: its step counts are frozen at x's flight, the one flight it
     # makes before the solve (not also at the mission's values, to be restarted from x).
     nlp, _ = upper_stage_nlp_from(problem, info, start, phase, {}, counters, x=x)
     nlp.implied |= set(without)
     return solve_locally(nlp, settings, restore=True, restore_within=RESTORED_WITHIN,
-                         first_order=False)
+                         first_order=first_order)
+
+
+# First-order optimality (scaled, ``kkt_residual``) beyond which a converged solve stopped
+# short: SLSQP's first iterations, on its identity Hessian, take steps of the gradient's
+# size, and where the margin is flat along a variable (~3e-4 scaled) the objective changes
+# by less than its tolerance and the solve ends there. On seeds 0 and 7 (200 samples each)
+# every converged re-plan at its optimum was within 1.2e-5; seed 7's sample 47 stopped at
+# 3.6e-4, 505 kg short of its optimum.
+STOPPED_SHORT_ABOVE = 1e-4
+
+
+def stopped_short(result: OptimizationResult) -> bool:
+    """A converged solve whose first-order optimality (NaN: not computed) says it stopped
+    short of the optimum (STOPPED_SHORT_ABOVE)."""
+    return result.success and result.optimality > STOPPED_SHORT_ABOVE
 
 
 def with_guided_upper_stage(loaded: LoadedMission) -> LoadedMission:
