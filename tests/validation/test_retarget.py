@@ -2,7 +2,8 @@
 
 Samples of the sample mission's January set (seed 0) whose first stage hands over low: the
 warm start from the plan's values dives back into the air (it impacts), and the NLP from
-there sees flat functions; the continuation reaches the sample's own optimum.
+there sees flat functions; the plan's optimum corrected to first order for the hand-over,
+or the continuation, reaches the sample's own optimum.
 """
 
 from __future__ import annotations
@@ -36,8 +37,7 @@ def _values(draws, index: int) -> np.ndarray:
 def test_a_low_hand_over_the_warm_start_cannot_solve_is_re_planned(retarget) -> None:
     """Sample 0 (a weak tail wind: the first stage stays low): from the plan's values the
     upper stage impacts and the local solve stops unconverged (the old not_converged);
-    the continuation reaches an optimum that meets every constraint with propellant
-    left."""
+    the re-plan reaches an optimum that meets every constraint with propellant left."""
     from launchtool.dispersions.inputs import apply_inputs
     from launchtool.optimize.driver import solve_locally, worst_violation
     from launchtool.optimize.upper_stage import feasible, upper_stage_nlp
@@ -115,27 +115,68 @@ def test_a_success_rule_may_require_a_procedure_column() -> None:
     assert SuccessRule("x", True, "held").holds(table).tolist() == [True, False, False]
 
 
-def test_an_impacting_plan_value_start_goes_to_the_continuation_first(retarget, monkeypatch
-                                                                       ) -> None:
-    """Sample 0's plan-value start impacts: the warm-started solve (which fails from
-    there) is never flown, the continuation alone re-plans it. Sample 1's start cuts off
-    and the warm start converges: one solve, no continuation."""
+def test_a_start_whose_plan_values_impact_is_re_planned_in_one_solve(retarget, monkeypatch
+                                                                     ) -> None:
+    """Sample 0's plan-value start impacts; its re-plan starts from the plan's optimum
+    corrected to first order for its hand-over and converges there: one solve, no
+    continuation, the margin the continuation reaches (within the solver's tolerance)."""
     import launchtool.dispersions.procedures as procedures
+    from launchtool.dispersions.inputs import apply_inputs
+    from launchtool.optimize.nlp import Counters
+    from launchtool.optimize.upper_stage import UpperStageStart
     from launchtool.simulation.results import Status
 
     procedure, draws = retarget
-    warm, continued = [], []
-    solve, replan = procedures.solve_locally, procedures.replan_by_continuation
-    monkeypatch.setattr(procedures, "solve_locally",
-                        lambda *a, **k: warm.append(1) or solve(*a, **k))
+    values = _values(draws, 0)
+    solves, continued = [], []
+    solve, replan = procedures.solve_from, procedures.replan_by_continuation
+    monkeypatch.setattr(procedures, "solve_from",
+                        lambda *a, **k: solves.append(1) or solve(*a, **k))
     monkeypatch.setattr(procedures, "replan_by_continuation",
                         lambda *a, **k: continued.append(1) or replan(*a, **k))
-    result = procedure.fly(_values(draws, 0), 0).result
-    assert result.status == Status.INSERTED and result.placards_held is True
-    assert (warm, continued) == ([], [1])
-    result = procedure.fly(_values(draws, 1), 1).result
-    assert result.status == Status.INSERTED and result.placards_held is True
-    assert (warm, continued) == ([1], [1])
+    predicted = procedure.fly(values, 0).result
+    assert predicted.status == Status.INSERTED and predicted.placards_held is True
+    assert (solves, continued) == ([1], [])
+    assert predicted.trajectories < 80
+
+    upper = apply_inputs(procedure.upper_problem, procedure.upper_info,
+                         procedure.upper_inputs, values)
+    start = UpperStageStart.of(procedure.fly_plan(values), procedure.handover_phase, upper)
+    assert procedure.plan_start is not None and procedure.sensitivity is not None
+    continuation = replan(upper, procedure.upper_info, procedure.handover_phase,
+                          procedure.plan_start, procedure.sensitivity.x, start,
+                          procedure.settings, Counters())
+    assert continuation is not None and continuation.fraction == 1.0
+    assert abs(continuation.result.evaluation.margin_kg
+               - predicted.propellant_margin_kg) < 1e-3
+
+
+def test_the_sensitivity_predicts_the_optimum_of_a_moved_hand_over(retarget) -> None:
+    """Part of the way from the plan's hand-over to sample 0's (a low one): the first-order
+    prediction lies closer to that start's optimum than the plan's optimum does, and its
+    error relative to the optimum's move shrinks with the step (second order: about
+    in proportion)."""
+    from launchtool.optimize.nlp import Counters
+    from launchtool.optimize.upper_stage import UpperStageStart, feasible, solve_from
+
+    procedure, draws = retarget
+    sensitivity, plan = procedure.sensitivity, procedure.plan_start
+    assert sensitivity is not None and plan is not None
+    assert np.array_equal(sensitivity.predicted(plan), sensitivity.x)
+    assert np.all(sensitivity.jacobian[:, :3] != 0.0)  # the position was differenced
+    sample = UpperStageStart.of(procedure.fly_plan(_values(draws, 0)),
+                                procedure.handover_phase, procedure.upper_problem)
+    relative = []
+    for fraction in (0.1, 0.25):
+        moved = plan.toward(sample, fraction)
+        optimum = solve_from(procedure.upper_problem, procedure.upper_info, moved,
+                             procedure.handover_phase, sensitivity.x, procedure.settings,
+                             Counters())
+        assert feasible(optimum)
+        error = np.max(np.abs(sensitivity.predicted(moved) - optimum.x))
+        relative.append(error / np.max(np.abs(sensitivity.x - optimum.x)))
+    assert relative[1] < 0.5
+    assert relative[0] < 0.6 * relative[1]
 
 
 def test_a_continuation_solve_builds_its_nlp_at_its_start_point(retarget) -> None:
