@@ -380,10 +380,12 @@ class Retarget(Procedure):
             iterations += relaxed.iterations
             if feasible(relaxed, placards=False):
                 solved, held = relaxed, worst_violation(relaxed.evaluation) <= 1.0
-        # The continuation also where the first solve keeps no propellant (it may reach a
-        # better optimum) or stopped short of its optimum.
-        answered = feasible(solved, placards=held) and not stopped_short(solved) and (
-            not held or solved.evaluation.margin_kg >= 0.0)
+        # The continuation also where the re-plan keeps no propellant (it may reach a
+        # better optimum: of 2000 samples of seed 0, two relaxed solves from where the first
+        # stopped ended ~17 t short where the continuation's ended in orbit) or the first
+        # solve stopped short of its optimum.
+        answered = (feasible(solved, placards=held) and not stopped_short(solved)
+                    and solved.evaluation.margin_kg >= 0.0)
         if sensitivity is not None and self.plan_start is not None and not answered:
             replan = replan_by_continuation(
                 upper, self.upper_info, self.handover_phase, self.plan_start, sensitivity.x,
@@ -391,7 +393,7 @@ class Retarget(Procedure):
             if replan is not None:
                 iterations += replan.iterations
                 if replan.fraction >= 1.0 and _better(replan.result, replan.placards_held,
-                                                      solved):
+                                                      solved, held):
                     solved, held = replan.result, replan.placards_held
         evaluation = solved.evaluation
         result = RetargetResult(**vars(result), placards_held=None)
@@ -427,13 +429,16 @@ class Retarget(Procedure):
             "angle of attack; their flights are counted by status, not as successes).", ""])
 
 
-def _better(candidate: OptimizationResult, held: bool, incumbent: OptimizationResult
-            ) -> bool:
-    """A continuation's re-plan replaces the warm-started one: that did not converge, or
-    this one holds the placards too and keeps more propellant."""
-    if not feasible(incumbent):
+def _better(candidate: OptimizationResult, held: bool, incumbent: OptimizationResult,
+            incumbent_held: bool) -> bool:
+    """A continuation's re-plan replaces the incumbent: that did not converge (within the
+    placards it was solved under), or this one holds the placards where the incumbent does
+    not, or holds them as the incumbent does and keeps more propellant."""
+    if not feasible(incumbent, placards=incumbent_held):
         return True
-    return held and candidate.evaluation.margin_kg > incumbent.evaluation.margin_kg
+    if held != incumbent_held:
+        return held
+    return candidate.evaluation.margin_kg > incumbent.evaluation.margin_kg
 
 
 @register
