@@ -12,8 +12,8 @@ registered with :func:`register`.
   (Integration.burn_past_depletion), so a short sample's margin is the propellant it lacked
   (negative) and its insertion errors are still measured;
 - ``retarget``: each sample flies its first stage, then its upper-stage steering is
-  re-optimised (3DOF, warm-started from the plan) from its own hand-over, maximising the
-  margin subject to the target, as `compare` does per model;
+  re-optimised (3DOF, started from the plan's optimum corrected for its hand-over) from its
+  own hand-over, maximising the margin subject to the target, as `compare` does per model;
 - ``guided``: each sample flies the plan's first stage and its upper stage steers itself to
   the target with the closed-loop guidance (docs/guidance.md): the mission's guided phase,
   or its insertion phase made guided with the default cycle and freeze.
