@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import copy
 import hashlib
 import os
 import sys
@@ -12,11 +13,14 @@ from collections.abc import Iterator
 import numpy as np
 from llvmlite import binding as llvm
 from numba import _dynfunc, njit, types
+from numba.core import inline_closurecall, ir
+from numba.core.bytecode import FunctionIdentity
 from numba.core.caching import Cache, FunctionCache, IndexDataCacheFile
 from numba.core.codegen import CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
 from numba.core.cpu import CPUContext
 from numba.core.dispatcher import Dispatcher
 from numba.core.environment import lookup_environment
+from numba.core.inline_closurecall import InlineWorker
 from numba.core.registry import CPUDispatcher
 from numba.core.runtime import nrt
 
@@ -136,6 +140,72 @@ def _enable_caching_on_first_use(dispatcher: Dispatcher) -> None:
 
 
 Dispatcher.enable_caching = _enable_caching_on_first_use  # type: ignore[method-assign]
+
+
+# Numba inlines an ``inline="always"`` function by running the untyped half of its compiler
+# over the function's bytecode at every call site (its own inlined callees again with it),
+# then copies the IR made twice: once to rename into the caller, once kept "unmutated" for
+# a return value that none of numba's callers reads. Of a first run's ~26 s CPU that was
+# ~4.4 s. The IR made depends on the function, the compiler's pipeline, the caller's
+# declared local types and the few flags the untyped passes read, not on the options only
+# lowering reads (reference counting, the wrappers, the caller's own inline option), nor
+# on which of numba's per-compilation target contexts asks: it is made once a process and
+# copied once at each site. Each site gets a function identity of its own, as before: its
+# variables' names in the caller derive from it.
+_LOWERING_FLAGS = ("nrt", "no_cfunc_wrapper", "inline", "enable_ssa")  # enable_ssa: forced off
+_UNTYPED_IR: dict[tuple, object] = {}
+_inline_function = InlineWorker.inline_function
+
+
+class _CopyingOnce:
+    """``copy`` as numba's inliner sees it: while :func:`_inline_function_made_once` inlines
+    a site, a block of the cached IR is deep-copied (that copy is renamed into the caller)
+    and any other block, the copy of the copy kept for no reader, is not copied."""
+
+    def __init__(self) -> None:
+        self.cached_blocks: set[int] | None = None  # ids of the blocks to copy; None: idle
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(copy, name)
+
+    def deepcopy(self, value: object, memo: dict | None = None) -> object:
+        if (self.cached_blocks is not None and isinstance(value, ir.Block)
+                and id(value) not in self.cached_blocks):
+            return value
+        return copy.deepcopy(value, memo)
+
+
+_COPYING_ONCE = _CopyingOnce()
+inline_closurecall.copy = _COPYING_ONCE  # type: ignore[attr-defined]
+
+
+def _inline_function_made_once(worker: InlineWorker, caller_ir: object, block: object,
+                               i: int, function: object, arg_typs: object = None) -> object:
+    try:
+        flags = {k: v for k, v in worker.flags.values().items() if k not in _LOWERING_FLAGS}
+        key = (function, worker._compiler_pipeline, id(worker.typingctx),
+               type(worker.targetctx), frozenset(worker.locals.items()),
+               repr(sorted(flags.items())))  # numba's option records are not hashable
+        hash(key)
+    except TypeError:  # an unhashable local type: numba's own way
+        return _inline_function(worker, caller_ir, block, i, function, arg_typs)
+    untyped = _UNTYPED_IR.get(key)
+    if untyped is None:
+        untyped = _UNTYPED_IR[key] = worker.run_untyped_passes(function)
+    else:
+        worker.flags.enable_ssa = False  # as run_untyped_passes leaves the caller's flags
+    site = copy.copy(untyped)  # the blocks are shared: inline_ir copies them before it edits
+    site.func_id = FunctionIdentity.from_function(function)
+    outer = _COPYING_ONCE.cached_blocks  # None: a site is not inlined within another's
+    _COPYING_ONCE.cached_blocks = {id(b) for b in untyped.blocks.values()}
+    try:
+        return worker.inline_ir(caller_ir, block, i, site, function.__code__.co_freevars,
+                                arg_typs=arg_typs)
+    finally:
+        _COPYING_ONCE.cached_blocks = outer
+
+
+InlineWorker.inline_function = _inline_function_made_once  # type: ignore[method-assign]
 
 
 # Numba links the machine code of every function a function calls into that function's

@@ -18,7 +18,7 @@ from launchtool.config.vehicle import Vehicle
 from launchtool.config.wind import WindProfile
 from launchtool.dynamics.rigid_body import NoRigidBody, RigidBody, no_rigid_body
 from launchtool.dynamics.state import MODEL_NAMES, StateLayout, state_layout
-from launchtool.environment.atmosphere import Atmosphere, air_at
+from launchtool.environment.atmosphere import Atmosphere, atmosphere_properties
 from launchtool.environment.earth import Earth, gravity_of
 from launchtool.environment.wind import Wind
 from launchtool.errors import InputError
@@ -214,7 +214,13 @@ def compile_mission(loaded: LoadedMission, model: str = "3dof",
 
 def check_liftoff(problem: Problem, file: str, site_altitude_m: float) -> None:
     """A vehicle that cannot rise off the pad is an input error, not a trajectory."""
-    _, pressure, _, _ = air_at(problem.atmosphere, site_altitude_m)
+    # The model's pressure (air_at's, which scales only the density) from the function the
+    # flight compiles anyway: air_at called from Python was a compile of its own (~1.2 s
+    # of a first run: the whole atmosphere linked, optimised and made machine code again).
+    atmosphere = problem.atmosphere
+    _, pressure, _, _ = atmosphere_properties(
+        atmosphere.model, float(site_altitude_m), atmosphere.density0_kg_m3,
+        atmosphere.scale_height_m, atmosphere.temperature_K)
     propulsion = problem.propulsion
     thrust = 0.0
     for e in np.flatnonzero(propulsion.burning[0]):
