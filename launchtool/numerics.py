@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import functools
 import hashlib
 import os
 import sys
@@ -256,6 +257,35 @@ def _module_passes(library: CPUCodeLibrary) -> None:
 
 
 CPUCodeLibrary.finalize = _finalize_cold_alone  # type: ignore[method-assign]
+
+
+# Numba runs LLVM's function passes at its full level on every module it lowers, then its
+# module passes, at the full level too, on the module with everything linked into it. For
+# a function whose own code runs once a flight (the phase loop: its callees, integrators
+# and derivative, are the hot code, compiled apart) the first round's full level buys
+# nothing: level 1 (SROA, early CSE, instruction combining: the same ~10x shrinking of
+# numba's IR) leaves the full module passes the same work, ~1 s less of a first run
+# (_fly_phases's 3 MB of IR). Its callees' machine code is the same to the byte.
+ONCE_A_FLIGHT_LIBRARIES: set[str] = set()
+ONCE_A_FLIGHT_FUNCTION_PASS_LEVEL = 1
+_optimize_functions = CPUCodeLibrary._optimize_functions
+_function_pass_manager = JITCPUCodegen._function_pass_manager
+
+
+def _optimize_functions_by_use(library: CPUCodeLibrary, ll_module: object) -> None:
+    if library.name not in ONCE_A_FLIGHT_LIBRARIES:
+        _optimize_functions(library, ll_module)
+        return
+    codegen = library._codegen  # one compilation at a time: numba's compiler lock
+    codegen._function_pass_manager = functools.partial(
+        _function_pass_manager, codegen, opt=ONCE_A_FLIGHT_FUNCTION_PASS_LEVEL)
+    try:
+        _optimize_functions(library, ll_module)
+    finally:
+        del codegen._function_pass_manager
+
+
+CPUCodeLibrary._optimize_functions = _optimize_functions_by_use  # type: ignore[method-assign]
 CPUCodeLibrary._optimize_final_module = _optimize_final_module_once  # type: ignore[method-assign]
 
 
@@ -467,8 +497,18 @@ def linked_only(function):
 def cold(dispatcher: Dispatcher) -> Dispatcher:
     """Mark a compiled function run once a flight: its module is optimised
     before the functions it calls are linked into it, not again with them (see
-    :data:`COLD_LIBRARIES`). Returns the dispatcher."""
+    :data:`COLD_LIBRARIES`), and its function passes are cheap (:func:`once_a_flight`).
+    Returns the dispatcher."""
     COLD_LIBRARIES.add(dispatcher.py_func.__qualname__)
+    return once_a_flight(dispatcher)
+
+
+def once_a_flight(dispatcher: Dispatcher) -> Dispatcher:
+    """Mark a compiled function whose own code runs once a flight (its callees' is the hot
+    code): its freshly lowered module's function passes run at LLVM's level 1, its module
+    passes at the full level as any (see :data:`ONCE_A_FLIGHT_LIBRARIES`). Returns the
+    dispatcher."""
+    ONCE_A_FLIGHT_LIBRARIES.add(dispatcher.py_func.__qualname__)
     return dispatcher
 
 
@@ -624,3 +664,4 @@ def hot(function=None, *, from_python: bool = False):
         _LINKED_ONLY_FUNCTIONS[function.__module__, function.__qualname__] = (
             function, dict(_CALLABLE_OPTIONS))
     return dispatcher
+

@@ -108,7 +108,14 @@ from launchtool.guidance.phase_start import (
     PS_THETA,
 )
 from launchtool.guidance.steering import LAW_GUIDED, law_of
-from launchtool.numerics import OVERLOAD_OPTIONS, cold, copy_into, hot, linked_only
+from launchtool.numerics import (
+    OVERLOAD_OPTIONS,
+    cold,
+    copy_into,
+    hot,
+    linked_only,
+    once_a_flight,
+)
 from launchtool.simulation.phases import (
     END_ALTITUDE,
     END_ALTITUDE_ABOVE,
@@ -1772,6 +1779,7 @@ def _flight_status(status, integration_status, phase_status, kind):
     return status, False
 
 
+@once_a_flight
 @hot
 def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_times,
                 phase_ps, summary):
