@@ -49,34 +49,122 @@ def _compile_6dof() -> None:
         record=False, model="6dof")
 
 
-CORE_PIECES = {"point_mass": _compile_point_mass, "6dof": _compile_6dof}
+GUIDED = MISSIONS / "heavy_185km_guided.yaml"
 
 
-def compile_core(first: str = "point_mass") -> None:
+def _compile_guided() -> None:
+    """The point-mass models' flight with guided upper stages (a guidance record of its
+    own: another specialisation of the core)."""
+    from launchtool.simulation.run import fly, prepare
+
+    fly(*prepare(GUIDED)[:2])
+
+
+def _compile_guided_6dof() -> None:
+    """The 6DOF's flight with guided upper stages (``compare`` of a guided mission)."""
+    from launchtool.simulation.run import fly, prepare
+
+    command = (np.array([0.0, 150.0]), np.radians([90.0, 40.0]), np.zeros(2))
+    fly(*prepare(GUIDED, model="6dof", command=command)[:2], record=False, model="6dof")
+
+
+def _threaded_batch(mission: Path) -> None:
+    from launchtool.simulation.batch import THREADED_MIN_CASES, propagate_cases
+    from launchtool.simulation.run import prepare
+
+    propagate_cases([prepare(mission)[0]] * THREADED_MIN_CASES)
+
+
+def _compile_batch() -> None:
+    """The threaded batch of point-mass cases (an optimiser's gradient, a dispersion
+    chunk): a compiled loop of its own around the flight."""
+    _threaded_batch(MISSIONS / "heavy_185km.yaml")
+
+
+def _compile_guided_batch() -> None:
+    """The threaded batch of guided point-mass cases."""
+    _threaded_batch(GUIDED)
+
+
+CORE_PIECES = {"point_mass": _compile_point_mass, "6dof": _compile_6dof,
+               "guided": _compile_guided, "guided_6dof": _compile_guided_6dof,
+               "batch": _compile_batch, "guided_batch": _compile_guided_batch}
+
+
+def _cache_folder() -> Path:
+    cache = Path(os.environ["NUMBA_CACHE_DIR"])  # set by launchtool's import
+    cache.mkdir(parents=True, exist_ok=True)
+    return cache
+
+
+def compile_core() -> None:
     """Compile the numerical core of the point-mass models and of the 6DOF in this process,
-    or load it from numba's cache, ``first`` of the two pieces first.
-
-    Each piece is compiled under a lock of its own beside the cache: of two test workers
-    that start with different pieces, each compiles its own while the other does the other
-    one, then waits for the other's and loads it, instead of both compiling both."""
+    or load it from numba's cache, each piece under its lock beside the cache (a test
+    worker compiling it meanwhile is waited for: :func:`piece_in_cache`)."""
     from launchtool.numerics import exclusive
 
-    cache = Path(os.environ["NUMBA_CACHE_DIR"])  # set by launchtool's import, above
-    cache.mkdir(parents=True, exist_ok=True)
-    for piece in sorted(CORE_PIECES, key=lambda name: name != first):
-        with exclusive(cache / f"suite-core-{piece}.lock"):
+    for piece in ("point_mass", "6dof"):
+        with exclusive(_cache_folder() / f"suite-core-{piece}.lock"):
             CORE_PIECES[piece]()
 
 
+# What each test worker compiles first, the two lists of about equal compile time (CPU on
+# an empty cache, measured one piece after another: point mass 26 s, guided 22 s, guided
+# batch 25 s; 6DOF 29 s, batch 20 s, guided 6DOF 23 s), each piece after the pieces whose
+# code it links (PIECE_NEEDS): a piece compiled before those would compile them again.
+WORKER_PIECES = (("point_mass", "guided", "guided_batch"), ("6dof", "batch", "guided_6dof"))
+PIECE_NEEDS = {"batch": ("point_mass",), "guided_batch": ("guided",),
+               "guided_6dof": ("6dof", "guided")}
+
+
+def piece_in_cache(piece: str) -> None:
+    """Make sure that numba's cache holds ``piece`` of the core (and the pieces it links):
+    compile it in this process unless a test worker did, under the piece's lock beside
+    the cache, so that a worker asking for a piece another one is compiling waits for it
+    instead of compiling it too. A worker that finds the piece made loads nothing (its
+    tests load what they fly)."""
+    from launchtool.numerics import exclusive
+
+    for needed in PIECE_NEEDS.get(piece, ()):
+        piece_in_cache(needed)
+    cache = _cache_folder()
+    made = cache / f"suite-core-{piece}.made"  # the cache's folder is the source's own
+    with exclusive(cache / f"suite-core-{piece}.lock"):
+        if not made.is_file():
+            CORE_PIECES[piece]()
+            made.touch()
+
+
 def pytest_sessionstart(session: pytest.Session) -> None:
-    """A parallel test worker (make test) compiles the core before its first test, in its
-    own process: the commands its tests start then load it from the cache, which the
-    workers share (numba's cache is safe for writers at once: launchtool/numerics.py,
-    so what one worker or its commands compile the other loads). Odd workers start with
-    the 6DOF, even ones with the point-mass models (:func:`compile_core`)."""
+    """A parallel test worker (make test) makes sure, before its first test, that numba's
+    cache holds every piece of the core, compiling in its own process the pieces of its
+    list (:data:`WORKER_PIECES`: even workers the first, odd ones the second) while the
+    other worker compiles the others, then waiting for those. The commands its tests start,
+    and its own tests, then load what they fly from the cache, which the workers share
+    (numba's cache is safe for writers at once: launchtool/numerics.py); none compiles a
+    piece that another process is compiling at that moment, nor the same piece twice."""
     worker = os.environ.get("PYTEST_XDIST_WORKER")
     if worker:
-        compile_core(first="6dof" if int(worker.removeprefix("gw")) % 2 else "point_mass")
+        mine = WORKER_PIECES[int(worker.removeprefix("gw")) % len(WORKER_PIECES)]
+        for piece in (*mine, *CORE_PIECES):
+            piece_in_cache(piece)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The test files go to the parallel workers in the order of
+    :func:`pytest_collection_modifyitems`, not in xdist's own (files of more tests first),
+    which sent a file of one or two long optimisations last."""
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The files with more slow tests first, each file's tests in their order: the
+    parallel workers (a file at a time each) take the long files while both are busy and
+    end on short ones together, instead of one finishing a long file while the other has
+    nothing left."""
+    slow = Counter(item.path for item in items if item.get_closest_marker("slow"))
+    items.sort(key=lambda item: -slow[item.path])  # stable: files stay whole, in order
 
 
 @pytest.fixture(scope="session")
