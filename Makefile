@@ -7,15 +7,16 @@ STAMP := $(VENV)/.installed
 .PHONY: run test test-unit bench lint clean
 
 # pip byte-compiles what it installs one file after another (~22 s of CPU for these
-# packages); compileall does the same files on every core (-j 0). Every module still has
-# its bytecode before the first run, also where PYTHONDONTWRITEBYTECODE keeps a run from
-# writing it. pip is upgraded first: the venv's bundled pip resolves and installs these
-# packages with ~6 s more CPU than the current one (both measured with empty caches).
+# packages, measured with empty caches); compileall does it on every core (-j 0), leaving
+# out the packages' own test folders, which nothing here imports (11 s of CPU). Every
+# module launchtool and the suite use still has its bytecode before the first run, also
+# where PYTHONDONTWRITEBYTECODE keeps a run from writing it. pip is upgraded first: the
+# venv's bundled pip installs these packages with ~6 s more CPU than the current one.
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet --no-compile -e '.[dev]'
-	$(BIN)/python -m compileall -q -j 0 $(VENV)/lib
+	$(BIN)/python -m compileall -q -j 0 -x '/tests/' $(VENV)/lib
 	touch $(STAMP)
 
 run: $(STAMP)
