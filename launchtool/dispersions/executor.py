@@ -38,6 +38,7 @@ from launchtool.dispersions.worker import (
     ChunkFlyer,
     fly_inherited_chunk,
     fly_pool_chunk,
+    one_blas_thread,
     payload_of,
     pool_ready,
     start_pool_worker,
@@ -121,7 +122,10 @@ class ProcessExecutor:
             context = multiprocessing.get_context("spawn")
             initargs = (*payload_of(flyer), None, True) if flyer is not None else (
                 None, None, None, False)
-        with _one_numba_thread():
+        # Forked, each process inherits this one BLAS thread (set here, it does not look its
+        # BLAS libraries up again as it starts: 4-27 ms measured, in the samples' time).
+        blas = one_blas_thread() if self._forked else contextlib.nullcontext()
+        with _one_numba_thread(), blas:
             pool = ProcessPoolExecutor(self.workers, mp_context=context,
                                        initializer=start_pool_worker, initargs=initargs)
             for _ in range(self.workers):  # forks every process at once, before any thread
@@ -140,8 +144,11 @@ class ProcessExecutor:
 
     def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
             ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
+        """As :meth:`Executor.run`. A pool forked with the job is given every chunk by this
+        call itself, before the caller asks for the first table (and starts its progress
+        display, say: 20-50 ms measured, in the samples' time)."""
         pool = self._pool or self._start(None, warm=False)
-        self._pool = None
+        self._pool = pool  # until its tables are in: close() ends it if they never are
         queue = deque(chunks.items())
         pending: dict[Future, int] = {}
         payload_path: str | None = None
@@ -162,15 +169,27 @@ class ProcessExecutor:
                     k, indices = queue.popleft()
                     pending[pool.submit(task, *arguments, indices)] = k
 
+        starting = not (self._forked and task is fly_inherited_chunk)  # the pool may still
+        if not starting:  # start; else it flies from its first instant
+            submit(len(chunks))
+        return self._tables(pool, flyer, queue, pending, submit, starting, payload_path)
+
+    def _tables(self, pool: ProcessPoolExecutor, flyer: ChunkFlyer,
+                queue: deque[tuple[int, np.ndarray]], pending: dict[Future, int],
+                submit: Callable[[int], None], starting: bool, payload_path: str | None
+                ) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
+        """The chunks' tables as they come in (:meth:`run`); while the pool still starts
+        (``starting``), this process flies chunks too."""
+        self._pool = None
         finished = False
         try:
-            if not (self._forked and task is fly_inherited_chunk):  # the pool may still start
+            if starting:
                 submit(self.QUEUED_PER_WORKER * self.workers)
                 while queue and not any(future.done() for future in pending):
                     # The pool still starts: this process flies the last chunk meanwhile.
                     k, indices = queue.pop()
                     yield k, flyer.fly_chunk(indices)
-            submit(len(chunks))  # the pool flies: every chunk left, queued at once
+            submit(len(queue) + len(pending))  # the pool flies: every chunk left, at once
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
@@ -273,10 +292,11 @@ def fly_and_commit(flyer: ChunkFlyer, executor: Executor, store: ChunkStore,
     total = sum(len(indices) for indices in chunks.values())
     finished = total - sum(len(indices) for indices in todo.values())
     flown = 0
+    tables = executor.run(flyer, todo)  # a forked pool is given every chunk here
     if progress is not None:
         progress(finished, total, 0)
     with interruption.graceful():
-        for k, table in executor.run(flyer, todo):
+        for k, table in tables:
             try:
                 store.save(k, table)
             except OSError as error:  # the chunks committed so far stay: --resume goes on

@@ -101,14 +101,14 @@ def start_pool_worker(warm_up: bytes | None, digest: str | None,
     """A pool process's initializer. Spawned: the pickled flyer ``warm_up`` (the job's, or
     one the process warms while the parent prepares the job), unpickled and warmed.
     Forked: the parent's flyer ``inherited`` itself, warmed here if ``warm`` (else the
-    parent warmed it before the fork: its compiled core is this process's already)."""
+    parent warmed it before the fork: its compiled core is this process's already), and
+    the parent's one BLAS thread (the pool forks within :func:`one_blas_thread`)."""
     # Ctrl-C reaches the whole process group: the parent alone stops the run (between
     # chunks, keeping the committed ones), without a traceback from every worker.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     end_with_parent()
     if inherited is not None:
         one_numba_thread_after_fork()
-        threadpool_limits(limits=1, user_api="blas")  # for good: a worker process
         if warm:
             inherited.warm()
         _STARTED_WITH.append(inherited)

@@ -8,6 +8,7 @@ import multiprocessing
 import multiprocessing.util
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -52,3 +53,56 @@ def test_a_pool_run_ends_before_its_processes_do() -> None:
     finally:
         executor.close()
     assert not workers & {process.pid for process in multiprocessing.active_children()}
+
+
+# Run in a fresh interpreter, which has no thread (under pytest-xdist one runs: no fork).
+FORKED_RUN = """
+import os, sys, time
+from pathlib import Path
+import numpy as np
+from threadpoolctl import threadpool_info
+from launchtool.dispersions.executor import ProcessExecutor, fork_is_safe, split
+
+marks = Path(sys.argv[1])
+
+class Marking:
+    def warm(self):
+        return None
+
+    def fly_chunk(self, indices):
+        blas = [pool["num_threads"] for pool in threadpool_info()
+                if pool["user_api"] == "blas"]
+        (marks / f"{indices[0]}.flown").write_text("")
+        return {"index": np.asarray(indices), "blas_threads": np.full(len(indices),
+                                                                      max(blas, default=1))}
+
+assert fork_is_safe()
+flyer = Marking()
+chunks = split(40, 5)
+executor = ProcessExecutor(2, flyer=flyer)
+try:
+    tables = executor.run(flyer, chunks)  # not iterated: the pool is given every chunk
+    deadline = time.monotonic() + 120
+    while len(list(marks.glob("*.flown"))) < len(chunks):
+        assert time.monotonic() < deadline, "the chunks were not flown before iterating"
+        time.sleep(0.01)
+    got = dict(tables)
+finally:
+    executor.close()
+assert got.keys() == chunks.keys()
+print(sorted({int(n) for table in got.values() for n in table["blas_threads"]}))
+"""
+
+
+def test_a_forked_pool_is_given_every_chunk_before_its_tables_are_asked_for(tmp_path) -> None:
+    """A pool forked with the job flies every chunk from the run's call itself, before the
+    caller iterates (and starts its progress display), and its processes compute with the
+    parent's one BLAS thread, inherited at the fork rather than looked up again."""
+    import subprocess
+    import sys
+
+    result = subprocess.run([sys.executable, "-c", FORKED_RUN, str(tmp_path)],
+                            capture_output=True, text=True, timeout=900,
+                            cwd=Path(__file__).resolve().parents[2])
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[1]"
