@@ -664,4 +664,3 @@ def hot(function=None, *, from_python: bool = False):
         _LINKED_ONLY_FUNCTIONS[function.__module__, function.__qualname__] = (
             function, dict(_CALLABLE_OPTIONS))
     return dispatcher
-

@@ -386,7 +386,7 @@ class Retarget(Procedure):
         # solve stopped short of its optimum.
         answered = (feasible(solved, placards=held) and not stopped_short(solved)
                     and solved.evaluation.margin_kg >= 0.0)
-        if sensitivity is not None and self.plan_start is not None and not answered:
+        if sensitivity is not None and not answered:  # (it implies a plan hand-over)
             replan = replan_by_continuation(
                 upper, self.upper_info, self.handover_phase, self.plan_start, sensitivity.x,
                 start, self.settings, counters)
