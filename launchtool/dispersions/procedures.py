@@ -31,6 +31,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from launchtool.config.files import LoadedMission
+from launchtool.config.mission import OptimizerSettings
 from launchtool.config.wind import WindProfile
 from launchtool.dispersions.inputs import (
     DispersionInputs,
@@ -261,6 +262,11 @@ class OpenLoop(Procedure):
         return ["insertion_scatter.png"]
 
 
+# Iterations of a re-plan's first solve in the plan optimum's metric, at most: on seed 0
+# (200 samples) those that converged took 3-6; the rest wander (then solved as before).
+METRIC_ITERATIONS = 6
+
+
 @dataclass(frozen=True)
 class RetargetResult(SampleResult):
     """A retarget sample: beside the shared columns, whether its re-plan held the
@@ -333,6 +339,13 @@ class Retarget(Procedure):
             result, RetargetResult) else result, flight)
 
     @cached_property
+    def metric_settings(self) -> OptimizerSettings:
+        """The re-solve's settings for its first solve in the plan optimum's metric: at most
+        METRIC_ITERATIONS iterations."""
+        return self.settings.model_copy(update={
+            "max_iterations": min(METRIC_ITERATIONS, self.settings.max_iterations)})
+
+    @cached_property
     def sensitivity(self) -> OptimumSensitivity | None:
         """The upper stage's optimum at the plan's hand-over (the plan's vehicle) and its
         first-order change with the hand-over: computed once, by the first re-plan (the
@@ -367,9 +380,20 @@ class Retarget(Procedure):
             # dives back into the air): the solve converges where the warm start from the
             # plan's values failed or impacted (docs/dispersions.md, What a re-plan costs).
             counters = Counters()
-            solved = solve_from(upper, self.upper_info, start, self.handover_phase,
-                                sensitivity.predicted(start), self.settings, counters,
-                                first_order=True)
+            guess = sensitivity.predicted(start)
+            solved = None
+            if sensitivity.metric is not None:
+                # First in the plan optimum's metric (near-Newton steps, a far start
+                # restored only into their reach), for a few iterations: most samples
+                # converge so in ~20-30 flights; the others are solved as below.
+                quick = solve_from(upper, self.upper_info, start, self.handover_phase, guess,
+                                   self.metric_settings, counters, first_order=True,
+                                   metric=sensitivity.metric)
+                if feasible(quick) and not stopped_short(quick):
+                    solved = quick
+            if solved is None:
+                solved = solve_from(upper, self.upper_info, start, self.handover_phase,
+                                    guess, self.settings, counters, first_order=True)
         iterations, held = solved.iterations, True
         if sensitivity is not None and not feasible(solved):
             # Most such samples hand over so low that their upper stage meets the target

@@ -219,7 +219,8 @@ class _RestoredError(Exception):
 
 def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
                         iterate: Callable[[np.ndarray], None] | None = None,
-                        within: float | None = None) -> np.ndarray:
+                        within: float | None = None,
+                        evaluations: int = RESTORE_EVALUATIONS) -> np.ndarray:
     """A point near ``z0`` that meets the target and placards, or comes closest: bounded
     least squares (trust-region reflective) on the scaled equality residuals and the
     violated part of the inequalities, the margin ignored. SLSQP started far off trades
@@ -228,7 +229,8 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
     accepts (what an interrupted restoration keeps). ``within`` (tolerances): stop at the
     first point that misses no condition by more, for SLSQP to converge from (None: the
     least squares runs to its own end, which near a root spends its last flights on
-    rejected steps that cannot lower a cost of ~1e-20)."""
+    rejected steps that cannot lower a cost of ~1e-20); ``evaluations``: the least
+    squares' evaluations, at most, in each pass."""
     from scipy.optimize import least_squares
 
     def violations(z: np.ndarray, placards: bool) -> np.ndarray:
@@ -252,7 +254,7 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
     for placards in ((False, True) if len(cache.at(z0)[1]) else (True,)):
         try:
             z = least_squares(violations, z, jac=jacobian, bounds=(bounds.lb, bounds.ub),
-                              method="trf", x_scale="jac", max_nfev=RESTORE_EVALUATIONS,
+                              method="trf", x_scale="jac", max_nfev=evaluations,
                               args=(placards,)).x
         except _RestoredError as restored:
             # What this pass restores is met: done if the placards are too, else the
@@ -283,8 +285,8 @@ def closest_to_feasible(nlp: TrajectoryNLP, settings: OptimizerSettings, x: np.n
 def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
                   progress: ProgressCallback | None = None,
                   restore: bool = False, restore_within: float | None = None,
-                  initial: Evaluation | None = None, first_order: bool = True
-                  ) -> OptimizationResult:
+                  initial: Evaluation | None = None, first_order: bool = True,
+                  metric: np.ndarray | None = None) -> OptimizationResult:
     """One local optimisation from the NLP's start: maximise the propellant margin subject
     to the target and placards. With ``restore``, a start that misses the target by more
     than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``, to
@@ -292,7 +294,13 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
     (``nlp.evaluate`` of ``nlp.full_x(nlp.scaled_start())``) when the caller has flown it
     already (it is not flown again). ``first_order`` False leaves the optimum's
     first-order optimality and active set out (NaN and None): a re-plan reads neither,
-    and where the solve stopped off its last gradient they cost a gradient's flights."""
+    and where the solve stopped off its last gradient they cost a gradient's flights.
+    ``metric`` (SLSQP only): a symmetric positive-definite matrix over the scaled free
+    variables, the Lagrangian's Hessian of a neighbouring optimum (:func:`lagrangian_metric`):
+    from a start within METRIC_START_WITHIN tolerances of every condition, SLSQP then runs
+    unrestored in the coordinates in which it is the identity, the Hessian its BFGS starts
+    from, and takes near-Newton steps toward constraints and optimum together from its
+    first iteration (a farther start is restored and solved without it)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
     start = time.perf_counter()
@@ -311,8 +319,19 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
     def keep(z: np.ndarray) -> None:
         last[0] = z
 
+    if settings.method != "SLSQP":
+        metric = None
     try:
-        if restore and worst_violation(initial) > RESTORE_ABOVE:
+        if metric is not None and restore and worst_violation(initial) > METRIC_START_WITHIN:
+            # Far off: restored only into the metric's reach, in a few evaluations (a
+            # start that needs more is a hard one, for the caller's other solves).
+            z0 = restore_feasibility(cache, z0, bounds, keep, METRIC_RESTORED_WITHIN,
+                                     METRIC_RESTORE_EVALUATIONS)
+            keep(z0)
+            cache.at(z0)
+            if worst_violation(cache.evaluation) > METRIC_START_WITHIN:
+                return _unrestored_result(nlp, cache, z0, start, initial)
+        elif restore and metric is None and worst_violation(initial) > RESTORE_ABOVE:
             z0 = restore_feasibility(cache, z0, bounds, keep, restore_within)
             keep(z0)
         n_eq = len(cache.values[1])
@@ -342,7 +361,10 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
                 raise _InfeasibleError(z.copy(), iteration[0])
 
         constraints: list[object] = []
-        if settings.method == "SLSQP":
+        if metric is not None:
+            result = _slsqp_in_metric(cache, z0, bounds, metric, settings, n_eq, n_ineq,
+                                      objective, objective_grad, report)
+        elif settings.method == "SLSQP":
             if n_eq:
                 constraints.append({"type": "eq", "fun": lambda z: cache.at(z)[1],
                                     "jac": lambda z: cache.gradients(z)[1]})
@@ -390,6 +412,107 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
         wall_s=time.perf_counter() - start, evaluation=final, initial=initial,
         optimality=optimality, active=active,
     )
+
+
+def _slsqp_in_metric(cache: _Cache, z0: np.ndarray, bounds: Bounds, metric: np.ndarray,
+                     settings: OptimizerSettings, n_eq: int, n_ineq: int,
+                     objective: Callable[[np.ndarray], float],
+                     objective_grad: Callable[[np.ndarray], np.ndarray],
+                     report: Callable[[np.ndarray], None]):
+    """SLSQP in the coordinates ``w`` of ``z = z0 + T w``, T = V diag(1/sqrt(eig)) from the
+    eigenvectors V of ``metric``: there the metric is the identity, SLSQP's first Hessian.
+    The bounds of z become linear inequalities in w (no flight); every flight is still
+    made at z (held within its bounds) and its finite differences taken along z's axes.
+    The result's ``x`` is z."""
+    from scipy.optimize import minimize
+
+    eigenvalues, vectors = np.linalg.eigh(0.5 * (metric + metric.T))
+    frame = vectors / np.sqrt(eigenvalues)
+    lower, upper = bounds.lb, bounds.ub
+
+    def to_z(w: np.ndarray) -> np.ndarray:
+        return np.clip(z0 + frame @ w, lower, upper)
+
+    constraints: list[object] = [
+        {"type": "ineq", "fun": lambda w: np.concatenate([to_z(w) - lower, upper - to_z(w)]),
+         "jac": lambda w: np.vstack([frame, -frame])}]
+    if n_eq:
+        constraints.append({"type": "eq", "fun": lambda w: cache.at(to_z(w))[1],
+                            "jac": lambda w: cache.gradients(to_z(w))[1] @ frame})
+    if n_ineq:
+        constraints.append({"type": "ineq", "fun": lambda w: cache.at(to_z(w))[2],
+                            "jac": lambda w: cache.gradients(to_z(w))[2] @ frame})
+    result = minimize(lambda w: objective(to_z(w)), np.zeros(z0.size),
+                      jac=lambda w: frame.T @ objective_grad(to_z(w)), method="SLSQP",
+                      constraints=constraints, callback=lambda w, *_: report(to_z(w)),
+                      options={"maxiter": settings.max_iterations, "ftol": settings.tolerance})
+    result.x = to_z(result.x)
+    return result
+
+
+# Tolerances: a start missing no condition by more is solved in the metric given, unrestored.
+# On the sample mission's retarget (seed 0) such starts converged in ~20 flights against
+# ~30 restored first; from starts 700-1000 tolerances off the metric's first steps left
+# the ascent (the linearised constraints are far from the flight's there).
+METRIC_START_WITHIN = 100.0
+METRIC_RESTORED_WITHIN = 30.0
+METRIC_RESTORE_EVALUATIONS = 8  # of that restoration (those that got there took 2-6)
+
+
+def _unrestored_result(nlp: TrajectoryNLP, cache: _Cache, z: np.ndarray, start: float,
+                       initial: Evaluation) -> OptimizationResult:
+    """A solve in a metric given up: its start not restored into the metric's reach."""
+    assert cache.evaluation is not None
+    return OptimizationResult(
+        x=nlp.full_x(z), success=False,
+        message=(f"not restored within {METRIC_START_WITHIN:g} tolerances in "
+                 f"{METRIC_RESTORE_EVALUATIONS} evaluations: too far off for the metric's "
+                 "steps"), iterations=0, trajectories=nlp.counters.trajectories,
+        wall_s=time.perf_counter() - start, evaluation=cache.evaluation, initial=initial)
+HESSIAN_STEP = 1e-3  # of a Lagrangian Hessian's differences, scaled, times max(1, |z|)
+# The metric's eigenvalues are held at least this fraction of its largest: positive
+# definite, and its frame no steeper than 1e3 times the metric's widest direction.
+METRIC_FLOOR = 1e-6
+
+
+def lagrangian_metric(nlp: TrajectoryNLP, settings: OptimizerSettings) -> np.ndarray | None:
+    """At the NLP's start, an optimum: the Hessian of its Lagrangian over the scaled free
+    variables (forward differences of the Lagrangian's gradient, the multipliers held at
+    the optimum's least-squares ones), plus sigma J^T J of its active constraints, which
+    changes no step that meets the linearised constraints and makes the matrix positive
+    definite where the Hessian is so along them; its eigenvalues held at least METRIC_FLOOR
+    of the largest. A neighbouring solve's :func:`solve_locally` ``metric``: about 4
+    gradients' flights. None: a gradient is not finite there."""
+    from scipy.optimize import Bounds
+
+    cache = _Cache(nlp, settings)
+    free = nlp.free
+    bounds = Bounds(nlp.lower[free] / nlp.scale[free], nlp.upper[free] / nlp.scale[free])
+    z = nlp.scaled_start()
+    cache.at(z)
+    multipliers, rows = _multipliers(cache, z, bounds)
+
+    def gradient_of_lagrangian(at: np.ndarray) -> np.ndarray:
+        grad_f, jac_eq, jac_ineq = cache.gradients(at)
+        jac = np.vstack([jac_eq, jac_ineq])[rows]
+        return grad_f - jac.T @ multipliers
+
+    base = gradient_of_lagrangian(z)
+    steps = HESSIAN_STEP * np.maximum(1.0, np.abs(z))
+    steps = np.where(z + steps > bounds.ub, -steps, steps)
+    hessian = np.zeros((z.size, z.size))
+    for j in range(z.size):
+        moved = z.copy()
+        moved[j] += steps[j]
+        cache.at(moved)
+        hessian[:, j] = (gradient_of_lagrangian(moved) - base) / steps[j]
+    hessian = 0.5 * (hessian + hessian.T)
+    if not np.all(np.isfinite(hessian)):
+        return None
+    eigenvalues, vectors = np.linalg.eigh(hessian)
+    magnitudes = np.abs(eigenvalues)
+    magnitudes = np.maximum(magnitudes, METRIC_FLOOR * max(float(np.max(magnitudes)), 1e-300))
+    return (vectors * magnitudes) @ vectors.T
 
 
 STALL_ITERATIONS = 20
@@ -487,6 +610,34 @@ def insensitive_constraints(cache: _Cache, z: np.ndarray) -> list[str]:
 ACTIVE_TOLERANCE = 1e-6  # scaled: a constraint or bound this close is treated as active
 
 
+def _multipliers(cache: _Cache, z: np.ndarray, bounds: Bounds
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares multipliers at ``z`` of the equalities and the active inequalities
+    (an inequality whose multiplier comes out negative is not holding the point and is
+    dropped), over the variables not at a bound; and which rows of [equalities;
+    inequalities] they belong to."""
+    grad_f, jac_eq, jac_ineq = cache.gradients(z)
+    free = ~_at_bound(z, bounds)
+    active_ineq = np.flatnonzero(np.asarray(cache.at(z)[2]) < ACTIVE_TOLERANCE)
+    n_eq = jac_eq.shape[0]
+    for _ in range(len(active_ineq) + 1):
+        jac = np.vstack([jac_eq, jac_ineq[active_ineq]])
+        jac_free = jac[:, free]
+        if jac_free.size:
+            multipliers, *_ = np.linalg.lstsq(jac_free.T, grad_f[free], rcond=None)
+        else:
+            multipliers = np.zeros(jac.shape[0])
+        ineq_multipliers = multipliers[n_eq:]
+        if not np.any(ineq_multipliers < 0.0):
+            break
+        active_ineq = active_ineq[ineq_multipliers >= 0.0]
+    return multipliers, np.concatenate([np.arange(n_eq), n_eq + active_ineq]).astype(int)
+
+
+def _at_bound(z: np.ndarray, bounds: Bounds) -> np.ndarray:
+    return (np.abs(z - bounds.lb) < ACTIVE_TOLERANCE) | (np.abs(z - bounds.ub) < ACTIVE_TOLERANCE)
+
+
 def kkt_residual(cache: _Cache, z: np.ndarray, bounds: Bounds) -> tuple[float, list[str]]:
     """First-order optimality at ``z``: the largest component, over the variables not at a
     bound, of the gradient of the Lagrangian ``grad f - J_active^T lambda``, with least-squares
@@ -496,30 +647,18 @@ def kkt_residual(cache: _Cache, z: np.ndarray, bounds: Bounds) -> tuple[float, l
     stalled run leaves it of the order of the gradient itself. Returns it and the names of
     the active constraints and bounds."""
     grad_f, jac_eq, jac_ineq = cache.gradients(z)
-    _, eq, ineq = cache.at(z)
-    at_bound = (np.abs(z - bounds.lb) < ACTIVE_TOLERANCE) | (
-        np.abs(z - bounds.ub) < ACTIVE_TOLERANCE)
+    multipliers, rows = _multipliers(cache, z, bounds)
+    at_bound = _at_bound(z, bounds)
     free = ~at_bound
-    active_ineq = np.flatnonzero(np.asarray(ineq) < ACTIVE_TOLERANCE)
+    jac_free = np.vstack([jac_eq, jac_ineq])[rows][:, free]
+    lagrangian = grad_f[free] - (jac_free.T @ multipliers if jac_free.size else 0.0)
+    value = float(np.max(np.abs(lagrangian))) if lagrangian.size else 0.0
     names_eq = [r.name for r in cache.evaluation.residuals
                 if r.kind == "eq" and r.name not in cache.nlp.implied]
     names_ineq = [r.name for r in cache.evaluation.residuals
                   if r.kind == "ineq" and r.name not in cache.nlp.implied]
-    for _ in range(len(active_ineq) + 1):
-        rows = [jac_eq] + ([jac_ineq[active_ineq]] if active_ineq.size else [])
-        jac = np.vstack(rows) if rows else np.zeros((0, z.size))
-        jac_free = jac[:, free]
-        if jac_free.size:
-            multipliers, *_ = np.linalg.lstsq(jac_free.T, grad_f[free], rcond=None)
-        else:
-            multipliers = np.zeros(jac.shape[0])
-        ineq_multipliers = multipliers[len(eq):]
-        if not np.any(ineq_multipliers < 0.0):
-            break
-        active_ineq = active_ineq[ineq_multipliers >= 0.0]
-    lagrangian = grad_f[free] - (jac_free.T @ multipliers if jac_free.size else 0.0)
-    value = float(np.max(np.abs(lagrangian))) if lagrangian.size else 0.0
-    names = names_eq + [names_ineq[i] for i in active_ineq]
+    n_eq = jac_eq.shape[0]
+    names = names_eq + [names_ineq[i - n_eq] for i in rows[n_eq:]]
     nlp = cache.nlp
     names += [f"bound of {nlp.bindings[nlp.free[j]].variable.name}"
               for j in np.flatnonzero(at_bound)]

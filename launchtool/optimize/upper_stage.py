@@ -18,7 +18,12 @@ import numpy as np
 from launchtool.config.files import LoadedMission
 from launchtool.config.mission import GuidedSteering, Mission, OptimizerSettings
 from launchtool.errors import InputError
-from launchtool.optimize.driver import OptimizationResult, solve_locally, worst_violation
+from launchtool.optimize.driver import (
+    OptimizationResult,
+    lagrangian_metric,
+    solve_locally,
+    worst_violation,
+)
 from launchtool.optimize.nlp import Counters, TrajectoryNLP
 from launchtool.optimize.variables import VariableBinding, bind_variables
 from launchtool.simulation.problem import Problem, ProblemInfo
@@ -220,6 +225,9 @@ class OptimumSensitivity:
     parameters: np.ndarray
     x: np.ndarray
     jacobian: np.ndarray
+    # The Lagrangian's Hessian there (scaled free variables, driver.lagrangian_metric): the
+    # metric a sample's solve takes its first steps in. None: not computed.
+    metric: np.ndarray | None = None
 
     def predicted(self, start: UpperStageStart) -> np.ndarray:
         """The optimum predicted at ``start``: ``x`` corrected to first order."""
@@ -258,7 +266,10 @@ def optimum_sensitivity(problem: Problem, info: ProblemInfo, phase: int,
                            settings, counters)
         if feasible(moved):
             jacobian[:, j] = (moved.x - optimum.x) / steps[j]
-    return OptimumSensitivity(origin, optimum.x, jacobian)
+    at_optimum, _ = upper_stage_nlp_from(problem, info, known, phase, {}, counters,
+                                         x=optimum.x)
+    return OptimumSensitivity(origin, optimum.x, jacobian,
+                              lagrangian_metric(at_optimum, settings))
 
 
 def predicted(solved: list[tuple[float, np.ndarray]], fraction: float, x: np.ndarray
@@ -277,18 +288,20 @@ def predicted(solved: list[tuple[float, np.ndarray]], fraction: float, x: np.nda
 
 def solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, phase: int,
                x: np.ndarray, settings: OptimizerSettings, counters: Counters,
-               without: frozenset[str] = frozenset(), first_order: bool = False
-               ) -> OptimizationResult:
+               without: frozenset[str] = frozenset(), first_order: bool = False,
+               metric: np.ndarray | None = None) -> OptimizationResult:
     """One local solve of the upper stage from ``start``, its variables started at ``x``
     (held within their bounds), with the constraints named in ``without`` left out of the
     NLP (reports still see them); ``first_order``: with the optimum's first-order
-    optimality (``solve_locally``)."""
+    optimality; ``metric``: SLSQP's first Hessian, a neighbouring optimum's, and then no
+    restoration first (``solve_locally``)."""
     # Built at x directly: its step counts are frozen at x's flight, the one flight it
     # makes before the solve (not also at the mission's values, to be restarted from x).
     nlp, _ = upper_stage_nlp_from(problem, info, start, phase, {}, counters, x=x)
     nlp.implied |= set(without)
-    return solve_locally(nlp, settings, restore=True, restore_within=RESTORED_WITHIN,
-                         first_order=first_order)
+    return solve_locally(nlp, settings, restore=True,
+                         restore_within=RESTORED_WITHIN, first_order=first_order,
+                         metric=metric)
 
 
 # First-order optimality (scaled, ``kkt_residual``) beyond which a converged solve stopped
