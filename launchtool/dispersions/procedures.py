@@ -264,7 +264,7 @@ class OpenLoop(Procedure):
 
 # Iterations of a re-plan's first solve in the plan optimum's metric, at most: on seed 0
 # (200 samples) those that converged took 3-6; the rest wander (then solved as before).
-METRIC_ITERATIONS = 6
+METRIC_ITERATIONS = 8
 
 
 @dataclass(frozen=True)
@@ -382,13 +382,13 @@ class Retarget(Procedure):
             counters = Counters()
             guess = sensitivity.predicted(start)
             solved = None
-            if sensitivity.metric is not None:
-                # First in the plan optimum's metric (near-Newton steps, a far start
-                # restored only into their reach), for a few iterations: most samples
-                # converge so in ~20-30 flights; the others are solved as below.
+            if sensitivity.neighbour is not None:
+                # First by the plan optimum's metric and Jacobian (near-Newton steps, a far
+                # start brought into their reach by secant steps), for a few iterations:
+                # most samples converge so in ~20-30 flights; the others as below.
                 quick = solve_from(upper, self.upper_info, start, self.handover_phase, guess,
                                    self.metric_settings, counters, first_order=True,
-                                   metric=sensitivity.metric)
+                                   neighbour=sensitivity.neighbour)
                 if feasible(quick) and not stopped_short(quick):
                     solved = quick
             if solved is None:

@@ -219,8 +219,7 @@ class _RestoredError(Exception):
 
 def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
                         iterate: Callable[[np.ndarray], None] | None = None,
-                        within: float | None = None,
-                        evaluations: int = RESTORE_EVALUATIONS) -> np.ndarray:
+                        within: float | None = None) -> np.ndarray:
     """A point near ``z0`` that meets the target and placards, or comes closest: bounded
     least squares (trust-region reflective) on the scaled equality residuals and the
     violated part of the inequalities, the margin ignored. SLSQP started far off trades
@@ -229,8 +228,7 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
     accepts (what an interrupted restoration keeps). ``within`` (tolerances): stop at the
     first point that misses no condition by more, for SLSQP to converge from (None: the
     least squares runs to its own end, which near a root spends its last flights on
-    rejected steps that cannot lower a cost of ~1e-20); ``evaluations``: the least
-    squares' evaluations, at most, in each pass."""
+    rejected steps that cannot lower a cost of ~1e-20)."""
     from scipy.optimize import least_squares
 
     def violations(z: np.ndarray, placards: bool) -> np.ndarray:
@@ -254,7 +252,7 @@ def restore_feasibility(cache: _Cache, z0: np.ndarray, bounds: Bounds,
     for placards in ((False, True) if len(cache.at(z0)[1]) else (True,)):
         try:
             z = least_squares(violations, z, jac=jacobian, bounds=(bounds.lb, bounds.ub),
-                              method="trf", x_scale="jac", max_nfev=evaluations,
+                              method="trf", x_scale="jac", max_nfev=RESTORE_EVALUATIONS,
                               args=(placards,)).x
         except _RestoredError as restored:
             # What this pass restores is met: done if the placards are too, else the
@@ -286,7 +284,7 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
                   progress: ProgressCallback | None = None,
                   restore: bool = False, restore_within: float | None = None,
                   initial: Evaluation | None = None, first_order: bool = True,
-                  metric: np.ndarray | None = None) -> OptimizationResult:
+                  neighbour: Neighbour | None = None) -> OptimizationResult:
     """One local optimisation from the NLP's start: maximise the propellant margin subject
     to the target and placards. With ``restore``, a start that misses the target by more
     than RESTORE_ABOVE tolerances is first brought toward it (``restore_feasibility``, to
@@ -295,12 +293,14 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
     already (it is not flown again). ``first_order`` False leaves the optimum's
     first-order optimality and active set out (NaN and None): a re-plan reads neither,
     and where the solve stopped off its last gradient they cost a gradient's flights.
-    ``metric`` (SLSQP only): a symmetric positive-definite matrix over the scaled free
-    variables, the Lagrangian's Hessian of a neighbouring optimum (:func:`lagrangian_metric`):
-    from a start within METRIC_START_WITHIN tolerances of every condition, SLSQP then runs
-    unrestored in the coordinates in which it is the identity, the Hessian its BFGS starts
-    from, and takes near-Newton steps toward constraints and optimum together from its
-    first iteration (a farther start is restored and solved without it)."""
+    ``neighbour`` (SLSQP only): what a neighbouring optimum knows (:func:`neighbour_at`):
+    a start farther than METRIC_START_WITHIN tolerances from any condition is first
+    brought within METRIC_RESTORED_WITHIN by secant steps on the neighbour's Jacobian (the
+    solve is given up, unsuccessful, when they do not get it within METRIC_START_WITHIN),
+    and SLSQP then runs in the coordinates in which the neighbour's metric is the
+    identity, the Hessian its BFGS starts from: it takes near-Newton steps toward the
+    constraints and the optimum together from its first iteration, and is given up when
+    an iterate strays beyond METRIC_START_WITHIN tolerances again."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
     start = time.perf_counter()
@@ -320,18 +320,18 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
         last[0] = z
 
     if settings.method != "SLSQP":
-        metric = None
+        neighbour = None
+    metric = None if neighbour is None else neighbour.metric
     try:
-        if metric is not None and restore and worst_violation(initial) > METRIC_START_WITHIN:
-            # Far off: restored only into the metric's reach, in a few evaluations (a
-            # start that needs more is a hard one, for the caller's other solves).
-            z0 = restore_feasibility(cache, z0, bounds, keep, METRIC_RESTORED_WITHIN,
-                                     METRIC_RESTORE_EVALUATIONS)
+        if neighbour is not None and worst_violation(initial) > METRIC_START_WITHIN:
+            # Far off: brought into the metric's reach in a few flights (a start that
+            # needs more is a hard one, for the caller's other solves).
+            z0 = _secant_restoration(cache, z0, bounds, neighbour.equality_jacobian)
             keep(z0)
             cache.at(z0)
             if worst_violation(cache.evaluation) > METRIC_START_WITHIN:
                 return _unrestored_result(nlp, cache, z0, start, initial)
-        elif restore and metric is None and worst_violation(initial) > RESTORE_ABOVE:
+        elif restore and neighbour is None and worst_violation(initial) > RESTORE_ABOVE:
             z0 = restore_feasibility(cache, z0, bounds, keep, restore_within)
             keep(z0)
         n_eq = len(cache.values[1])
@@ -357,7 +357,9 @@ def solve_locally(nlp: TrajectoryNLP, settings: OptimizerSettings,
                 shown = objective_kg(evaluation) if evaluation.status.cut_off else math.nan
                 progress(iteration[0], shown, worst)
             violations.append(worst)
-            if stalled(violations):
+            # In a metric, an iterate beyond its reach has left the start's neighbourhood
+            # (trading the target for margin): given up, for the caller's other solves.
+            if stalled(violations) or (metric is not None and worst > METRIC_START_WITHIN):
                 raise _InfeasibleError(z.copy(), iteration[0])
 
         constraints: list[object] = []
@@ -456,7 +458,7 @@ def _slsqp_in_metric(cache: _Cache, z0: np.ndarray, bounds: Bounds, metric: np.n
 # the ascent (the linearised constraints are far from the flight's there).
 METRIC_START_WITHIN = 100.0
 METRIC_RESTORED_WITHIN = 30.0
-METRIC_RESTORE_EVALUATIONS = 8  # of that restoration (those that got there took 2-6)
+METRIC_RESTORE_EVALUATIONS = 8  # flights of that restoration, at most
 
 
 def _unrestored_result(nlp: TrajectoryNLP, cache: _Cache, z: np.ndarray, start: float,
@@ -465,9 +467,9 @@ def _unrestored_result(nlp: TrajectoryNLP, cache: _Cache, z: np.ndarray, start: 
     assert cache.evaluation is not None
     return OptimizationResult(
         x=nlp.full_x(z), success=False,
-        message=(f"not restored within {METRIC_START_WITHIN:g} tolerances in "
-                 f"{METRIC_RESTORE_EVALUATIONS} evaluations: too far off for the metric's "
-                 "steps"), iterations=0, trajectories=nlp.counters.trajectories,
+        message=(f"not brought within {METRIC_START_WITHIN:g} tolerances in "
+                 f"{METRIC_RESTORE_EVALUATIONS} secant steps: too far off for the "
+                 "neighbour's metric"), iterations=0, trajectories=nlp.counters.trajectories,
         wall_s=time.perf_counter() - start, evaluation=cache.evaluation, initial=initial)
 HESSIAN_STEP = 1e-3  # of a Lagrangian Hessian's differences, scaled, times max(1, |z|)
 # The metric's eigenvalues are held at least this fraction of its largest: positive
@@ -475,14 +477,23 @@ HESSIAN_STEP = 1e-3  # of a Lagrangian Hessian's differences, scaled, times max(
 METRIC_FLOOR = 1e-6
 
 
-def lagrangian_metric(nlp: TrajectoryNLP, settings: OptimizerSettings) -> np.ndarray | None:
+@dataclass(frozen=True)
+class Neighbour:
+    """What an optimum tells a solve of a neighbouring problem (the same variables, scaled
+    and free, and constraints): ``metric``, its Lagrangian's Hessian made positive definite,
+    and ``equality_jacobian``, its equality constraints' Jacobian."""
+
+    metric: np.ndarray
+    equality_jacobian: np.ndarray
+
+
+def neighbour_at(nlp: TrajectoryNLP, settings: OptimizerSettings) -> Neighbour | None:
     """At the NLP's start, an optimum: the Hessian of its Lagrangian over the scaled free
     variables (forward differences of the Lagrangian's gradient, the multipliers held at
-    the optimum's least-squares ones), plus sigma J^T J of its active constraints, which
-    changes no step that meets the linearised constraints and makes the matrix positive
-    definite where the Hessian is so along them; its eigenvalues held at least METRIC_FLOOR
-    of the largest. A neighbouring solve's :func:`solve_locally` ``metric``: about 4
-    gradients' flights. None: a gradient is not finite there."""
+    the optimum's least-squares ones), its eigenvalues made positive (their magnitudes, at
+    least METRIC_FLOOR of the largest), and its equalities' Jacobian: a neighbouring
+    solve's :func:`solve_locally` ``neighbour``. About 4 gradients' flights. None: a
+    gradient is not finite there."""
     from scipy.optimize import Bounds
 
     cache = _Cache(nlp, settings)
@@ -507,12 +518,39 @@ def lagrangian_metric(nlp: TrajectoryNLP, settings: OptimizerSettings) -> np.nda
         cache.at(moved)
         hessian[:, j] = (gradient_of_lagrangian(moved) - base) / steps[j]
     hessian = 0.5 * (hessian + hessian.T)
-    if not np.all(np.isfinite(hessian)):
+    equality_jacobian = cache.gradients(z)[1]
+    if not (np.all(np.isfinite(hessian)) and np.all(np.isfinite(equality_jacobian))):
         return None
     eigenvalues, vectors = np.linalg.eigh(hessian)
     magnitudes = np.abs(eigenvalues)
     magnitudes = np.maximum(magnitudes, METRIC_FLOOR * max(float(np.max(magnitudes)), 1e-300))
-    return (vectors * magnitudes) @ vectors.T
+    return Neighbour((vectors * magnitudes) @ vectors.T, equality_jacobian)
+
+
+def _secant_restoration(cache: _Cache, z: np.ndarray, bounds: Bounds,
+                        jacobian: np.ndarray) -> np.ndarray:
+    """Toward the equalities from ``z``: minimum-norm Newton steps on a neighbour's
+    Jacobian, corrected by Broyden's update after each, one flight a step, held within the
+    bounds; until every condition is within METRIC_RESTORED_WITHIN tolerances, a step does
+    not lower the worst equality's miss, or after METRIC_RESTORE_EVALUATIONS steps. The
+    last point that lowered it."""
+    jacobian = np.array(jacobian, dtype=float)
+    eq = np.asarray(cache.at(z)[1], dtype=float)
+    if eq.size == 0:
+        return z
+    for _ in range(METRIC_RESTORE_EVALUATIONS):
+        if worst_violation(cache.evaluation) <= METRIC_RESTORED_WITHIN:
+            break
+        step = -np.linalg.lstsq(jacobian, eq, rcond=None)[0]
+        moved = np.clip(z + step, bounds.lb, bounds.ub)
+        moved_eq = np.asarray(cache.at(moved)[1], dtype=float)
+        if not np.max(np.abs(moved_eq)) < np.max(np.abs(eq)):
+            cache.at(z)
+            break
+        taken = moved - z
+        jacobian += np.outer(moved_eq - eq - jacobian @ taken, taken) / float(taken @ taken)
+        z, eq = moved, moved_eq
+    return z
 
 
 STALL_ITERATIONS = 20

@@ -19,8 +19,9 @@ from launchtool.config.files import LoadedMission
 from launchtool.config.mission import GuidedSteering, Mission, OptimizerSettings
 from launchtool.errors import InputError
 from launchtool.optimize.driver import (
+    Neighbour,
     OptimizationResult,
-    lagrangian_metric,
+    neighbour_at,
     solve_locally,
     worst_violation,
 )
@@ -225,9 +226,9 @@ class OptimumSensitivity:
     parameters: np.ndarray
     x: np.ndarray
     jacobian: np.ndarray
-    # The Lagrangian's Hessian there (scaled free variables, driver.lagrangian_metric): the
-    # metric a sample's solve takes its first steps in. None: not computed.
-    metric: np.ndarray | None = None
+    # The optimum's metric and Jacobian (driver.neighbour_at): what a sample's first solve
+    # takes its steps by. None: not computed.
+    neighbour: Neighbour | None = None
 
     def predicted(self, start: UpperStageStart) -> np.ndarray:
         """The optimum predicted at ``start``: ``x`` corrected to first order."""
@@ -269,7 +270,7 @@ def optimum_sensitivity(problem: Problem, info: ProblemInfo, phase: int,
     at_optimum, _ = upper_stage_nlp_from(problem, info, known, phase, {}, counters,
                                          x=optimum.x)
     return OptimumSensitivity(origin, optimum.x, jacobian,
-                              lagrangian_metric(at_optimum, settings))
+                              neighbour_at(at_optimum, settings))
 
 
 def predicted(solved: list[tuple[float, np.ndarray]], fraction: float, x: np.ndarray
@@ -289,19 +290,19 @@ def predicted(solved: list[tuple[float, np.ndarray]], fraction: float, x: np.nda
 def solve_from(problem: Problem, info: ProblemInfo, start: UpperStageStart, phase: int,
                x: np.ndarray, settings: OptimizerSettings, counters: Counters,
                without: frozenset[str] = frozenset(), first_order: bool = False,
-               metric: np.ndarray | None = None) -> OptimizationResult:
+               neighbour: Neighbour | None = None) -> OptimizationResult:
     """One local solve of the upper stage from ``start``, its variables started at ``x``
     (held within their bounds), with the constraints named in ``without`` left out of the
     NLP (reports still see them); ``first_order``: with the optimum's first-order
-    optimality; ``metric``: SLSQP's first Hessian, a neighbouring optimum's, and then no
-    restoration first (``solve_locally``)."""
+    optimality; ``neighbour``: a neighbouring optimum's metric and Jacobian, which its steps
+    take (``solve_locally``)."""
     # Built at x directly: its step counts are frozen at x's flight, the one flight it
     # makes before the solve (not also at the mission's values, to be restarted from x).
     nlp, _ = upper_stage_nlp_from(problem, info, start, phase, {}, counters, x=x)
     nlp.implied |= set(without)
     return solve_locally(nlp, settings, restore=True,
                          restore_within=RESTORED_WITHIN, first_order=first_order,
-                         metric=metric)
+                         neighbour=neighbour)
 
 
 # First-order optimality (scaled, ``kkt_residual``) beyond which a converged solve stopped
