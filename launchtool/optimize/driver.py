@@ -459,6 +459,7 @@ def _slsqp_in_metric(cache: _Cache, z0: np.ndarray, bounds: Bounds, metric: np.n
 METRIC_START_WITHIN = 100.0
 METRIC_RESTORED_WITHIN = 30.0
 METRIC_RESTORE_EVALUATIONS = 8  # flights of that restoration, at most
+SECANT_HALVINGS = 2  # shortened steps after one that did not lower the miss, at most
 
 
 def _unrestored_result(nlp: TrajectoryNLP, cache: _Cache, z: np.ndarray, start: float,
@@ -496,10 +497,15 @@ def neighbour_at(nlp: TrajectoryNLP, settings: OptimizerSettings) -> Neighbour |
     gradient is not finite there."""
     from scipy.optimize import Bounds
 
-    cache = _Cache(nlp, settings)
     free = nlp.free
-    bounds = Bounds(nlp.lower[free] / nlp.scale[free], nlp.upper[free] / nlp.scale[free])
-    z = nlp.scaled_start()
+    return neighbour_of(_Cache(nlp, settings), nlp.scaled_start(),
+                        Bounds(nlp.lower[free] / nlp.scale[free],
+                               nlp.upper[free] / nlp.scale[free]))
+
+
+def neighbour_of(cache: _Cache, z: np.ndarray, bounds: Bounds) -> Neighbour | None:
+    """:func:`neighbour_at` an optimum ``z`` (scaled free variables) of the problem whose
+    values and gradients ``cache`` gives, within ``bounds``."""
     cache.at(z)
     multipliers, rows = _multipliers(cache, z, bounds)
 
@@ -531,25 +537,33 @@ def _secant_restoration(cache: _Cache, z: np.ndarray, bounds: Bounds,
                         jacobian: np.ndarray) -> np.ndarray:
     """Toward the equalities from ``z``: minimum-norm Newton steps on a neighbour's
     Jacobian, corrected by Broyden's update after each, one flight a step, held within the
-    bounds; until every condition is within METRIC_RESTORED_WITHIN tolerances, a step does
-    not lower the worst equality's miss, or after METRIC_RESTORE_EVALUATIONS steps. The
-    last point that lowered it."""
+    bounds; until every equality is within METRIC_RESTORED_WITHIN tolerances (scaled:
+    error / tolerance), after METRIC_RESTORE_EVALUATIONS steps, or when a step halved
+    SECANT_HALVINGS times does not lower the worst equality's miss either. The last point
+    that lowered it."""
     jacobian = np.array(jacobian, dtype=float)
     eq = np.asarray(cache.at(z)[1], dtype=float)
     if eq.size == 0:
         return z
+    halvings = 0  # steps running that did not lower the miss
     for _ in range(METRIC_RESTORE_EVALUATIONS):
-        if worst_violation(cache.evaluation) <= METRIC_RESTORED_WITHIN:
+        if np.max(np.abs(eq)) <= METRIC_RESTORED_WITHIN:
             break
-        step = -np.linalg.lstsq(jacobian, eq, rcond=None)[0]
+        # Newton's step on the Jacobian as updated so far; after one that did not lower the
+        # miss, the same shortened (the update has learnt from it meanwhile).
+        step = -np.linalg.lstsq(jacobian, eq, rcond=None)[0] * 0.5 ** halvings
         moved = np.clip(z + step, bounds.lb, bounds.ub)
         moved_eq = np.asarray(cache.at(moved)[1], dtype=float)
-        if not np.max(np.abs(moved_eq)) < np.max(np.abs(eq)):
-            cache.at(z)
-            break
         taken = moved - z
-        jacobian += np.outer(moved_eq - eq - jacobian @ taken, taken) / float(taken @ taken)
-        z, eq = moved, moved_eq
+        if float(taken @ taken) > 0.0 and np.all(np.isfinite(moved_eq)):
+            jacobian += np.outer(moved_eq - eq - jacobian @ taken, taken) / float(taken @ taken)
+        if np.max(np.abs(moved_eq)) < np.max(np.abs(eq)):
+            z, eq, halvings = moved, moved_eq, 0
+        elif halvings == SECANT_HALVINGS:
+            break
+        else:
+            halvings += 1
+    cache.at(z)
     return z
 
 

@@ -243,3 +243,48 @@ def test_a_re_plans_solve_leaves_the_first_order_report_out(retarget) -> None:
     assert math.isfinite(full.optimality) and full.active is not None
     assert math.isnan(bare.optimality) and bare.active is None
     assert bare_flights <= full_flights
+
+
+def test_the_first_solve_in_the_plan_optimums_metric_reaches_the_same_optimum(retarget
+                                                                            ) -> None:
+    """Samples 1-16: the first solve by the plan optimum's metric and Jacobian (secant
+    steps into its reach, then SLSQP in the coordinates where that Hessian is the
+    identity) reaches the optimum the plain solve (restored by least squares, SLSQP from
+    the identity) reaches from the same prediction, within 1e-3 kg, on most samples
+    (13 of the 15 the plain solve converges on), in about two thirds of its flights (the
+    two it gives up on included); the procedure solves those as before."""
+    from launchtool.dispersions.inputs import apply_inputs
+    from launchtool.optimize.nlp import Counters
+    from launchtool.optimize.upper_stage import (
+        UpperStageStart,
+        feasible,
+        solve_from,
+        stopped_short,
+    )
+
+    procedure, draws = retarget
+    sensitivity = procedure.sensitivity
+    assert sensitivity is not None and sensitivity.neighbour is not None
+    converged, flights = 0, {"metric": 0, "plain": 0}
+    for index in range(1, 17):
+        values = _values(draws, index)
+        upper = apply_inputs(procedure.upper_problem, procedure.upper_info,
+                             procedure.upper_inputs, values)
+        start = UpperStageStart.of(procedure.fly_plan(values), procedure.handover_phase,
+                                   upper)
+        guess = sensitivity.predicted(start)
+        counted = {"metric": Counters(), "plain": Counters()}
+        quick = solve_from(upper, procedure.upper_info, start, procedure.handover_phase,
+                           guess, procedure.metric_settings, counted["metric"],
+                           first_order=True, neighbour=sensitivity.neighbour)
+        plain = solve_from(upper, procedure.upper_info, start, procedure.handover_phase,
+                           guess, procedure.settings, counted["plain"], first_order=True)
+        if not (feasible(plain) and not stopped_short(plain)):
+            continue
+        flights["plain"] += counted["plain"].trajectories
+        flights["metric"] += counted["metric"].trajectories
+        if feasible(quick) and not stopped_short(quick):
+            converged += 1
+            assert abs(quick.evaluation.margin_kg - plain.evaluation.margin_kg) < 1e-3
+    assert converged >= 12
+    assert flights["metric"] < 0.75 * flights["plain"]
