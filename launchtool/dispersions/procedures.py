@@ -381,7 +381,7 @@ class Retarget(Procedure):
             # plan's values failed or impacted (docs/dispersions.md, What a re-plan costs).
             counters = Counters()
             guess = sensitivity.predicted(start)
-            solved = None
+            solved, quick_iterations = None, 0
             if sensitivity.neighbour is not None:
                 # First by the plan optimum's metric and Jacobian (near-Newton steps, a far
                 # start brought into their reach by secant steps), for a few iterations:
@@ -389,11 +389,18 @@ class Retarget(Procedure):
                 quick = solve_from(upper, self.upper_info, start, self.handover_phase, guess,
                                    self.metric_settings, counters, first_order=True,
                                    neighbour=sensitivity.neighbour)
+                quick_iterations = quick.iterations
                 if feasible(quick) and not stopped_short(quick):
                     solved = quick
+                elif quick.evaluation.status.cut_off and worst_violation(quick.evaluation) <= 1.0:
+                    # It got onto the target and stopped short of the optimum (far from the
+                    # plan's, the metric is off and SLSQP's steps overshoot): solved on from
+                    # there.
+                    guess = quick.x
             if solved is None:
                 solved = solve_from(upper, self.upper_info, start, self.handover_phase,
                                     guess, self.settings, counters, first_order=True)
+            solved.iterations += quick_iterations
         iterations, held = solved.iterations, True
         if sensitivity is not None and not feasible(solved):
             # Most such samples hand over so low that their upper stage meets the target
