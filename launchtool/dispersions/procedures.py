@@ -55,7 +55,12 @@ from launchtool.dispersions.statistics import (
     insertion_error_summary,
 )
 from launchtool.errors import InputError
-from launchtool.optimize.driver import OptimizationResult, solve_locally, worst_violation
+from launchtool.optimize.driver import (
+    METRIC_RESTORED_WITHIN,
+    OptimizationResult,
+    solve_locally,
+    worst_violation,
+)
 from launchtool.optimize.nlp import Counters
 from launchtool.optimize.upper_stage import (
     PLACARD_NAMES,
@@ -63,10 +68,12 @@ from launchtool.optimize.upper_stage import (
     UpperStageStart,
     feasible,
     first_open_phase,
+    on_target,
     optimum_sensitivity,
     replan_by_continuation,
     solve_from,
     stopped_short,
+    target_miss,
     upper_stage_nlp,
     with_guided_upper_stage,
 )
@@ -358,14 +365,14 @@ class Retarget(Procedure):
 
     def _retarget(self, values: np.ndarray | None, flight: Trajectory, result: SampleResult
                   ) -> RetargetResult:
-        """Re-solve the upper stage from this sample's hand-over (its own vehicle): one
-        local solve (restored first) from the plan's optimum corrected to first order for
-        this hand-over; when that does not converge, once more with the placards left out
-        (a re-plan that meets the target only beyond one, or the optimum itself when its
-        flight holds them); when that does not converge either, or the first keeps no
-        propellant, by continuation from the plan's own hand-over (the better of the
-        re-plans that hold the placards). Without a known plan hand-over, a warm start
-        from the plan's values."""
+        """Re-solve the upper stage from this sample's hand-over (its own vehicle): local
+        solves from the plan's optimum corrected to first order for this hand-over
+        (:meth:`_first_solves`: by the plan optimum's metric first, then plainly, and
+        with the placards left out: a re-plan that meets the target only beyond one, or
+        the optimum itself when its flight holds them); when none converges, or the one
+        that does keeps no propellant, by continuation from the plan's own hand-over (the
+        better of the re-plans that hold the placards). Without a known plan hand-over, a
+        warm start from the plan's values."""
         upper = self.upper_problem if values is None else apply_inputs(
             self.upper_problem, self.upper_info, self.upper_inputs, values)
         start = UpperStageStart.of(flight, self.handover_phase, upper)
@@ -374,43 +381,15 @@ class Retarget(Procedure):
             nlp, _ = upper_stage_nlp(upper, self.upper_info, flight, self.handover_phase, {})
             counters = nlp.counters
             solved = solve_locally(nlp, self.settings, first_order=False)
+            iterations, held = solved.iterations, True
         else:
             # The optimum moves smoothly with the hand-over, and a prediction of it starts
             # even a low hand-over's upper stage on an ascent (from the plan's values it
             # dives back into the air): the solve converges where the warm start from the
             # plan's values failed or impacted (docs/dispersions.md, What a re-plan costs).
             counters = Counters()
-            guess = sensitivity.predicted(start)
-            solved, quick_iterations = None, 0
-            if sensitivity.neighbour is not None:
-                # First by the plan optimum's metric and Jacobian (near-Newton steps, a far
-                # start brought into their reach by secant steps), for a few iterations:
-                # most samples converge so in ~20-30 flights; the others as below.
-                quick = solve_from(upper, self.upper_info, start, self.handover_phase, guess,
-                                   self.metric_settings, counters, first_order=True,
-                                   neighbour=sensitivity.neighbour)
-                quick_iterations = quick.iterations
-                if feasible(quick) and not stopped_short(quick):
-                    solved = quick
-                elif quick.evaluation.status.cut_off and worst_violation(quick.evaluation) <= 1.0:
-                    # It got onto the target and stopped short of the optimum (far from the
-                    # plan's, the metric is off and SLSQP's steps overshoot): solved on from
-                    # there.
-                    guess = quick.x
-            if solved is None:
-                solved = solve_from(upper, self.upper_info, start, self.handover_phase,
-                                    guess, self.settings, counters, first_order=True)
-            solved.iterations += quick_iterations
-        iterations, held = solved.iterations, True
-        if sensitivity is not None and not feasible(solved):
-            # Most such samples hand over so low that their upper stage meets the target
-            # only beyond a placard (q-alpha): the relaxed solve from where this one
-            # stopped gives the re-plan the continuation's halved steps reached last.
-            relaxed = solve_from(upper, self.upper_info, start, self.handover_phase,
-                                 solved.x, self.settings, counters, without=PLACARD_NAMES)
-            iterations += relaxed.iterations
-            if feasible(relaxed, placards=False):
-                solved, held = relaxed, worst_violation(relaxed.evaluation) <= 1.0
+            solved, iterations, held = self._first_solves(
+                upper, start, sensitivity.predicted(start), counters)
         # The continuation also where the re-plan keeps no propellant (it may reach a
         # better optimum: of 2000 samples of seed 0, two relaxed solves from where the first
         # stopped ended ~17 t short where the continuation's ended in orbit) or the first
@@ -443,6 +422,68 @@ class Retarget(Procedure):
                        target_met=(target_met(evaluation.conditions, self.info.mission.target)
                                    and not margin < 0.0),
                        placards_held=held)
+
+    def _first_solves(self, upper: Problem, start: UpperStageStart, guess: np.ndarray,
+                      counters: Counters) -> tuple[OptimizationResult, int, bool]:
+        """The re-plan's local solves before any continuation, from ``guess`` (the plan's
+        optimum corrected to first order for the hand-over): the last solve, the
+        iterations of all, and whether it is to hold the placards (False: it meets the
+        target only with them left out).
+
+        1. By the plan optimum's metric and Jacobian (``solve_from`` ``neighbour``), for
+           METRIC_ITERATIONS at most: most samples converge so, in ~20-30 flights.
+        2. Where that stopped on the target but short of the optimum (far from the plan's,
+           the metric is off and its steps overshoot): the plain solve from there.
+        3. Where it stopped cut off with the target's conditions within
+           METRIC_RESTORED_WITHIN tolerances but not the placards: first with the
+           placards left out, from there. A flight of that optimum that holds them is the
+           full problem's optimum too; else the plain solve from ``guess``, and, when that
+           does not converge, the relaxed optimum (beyond a placard).
+        4. Otherwise: the plain solve (restored first) from ``guess``, and when that does
+           not converge the relaxed one from where it stopped."""
+        sensitivity = self.sensitivity
+        assert sensitivity is not None
+        phase, info, settings = self.handover_phase, self.upper_info, self.settings
+        iterations = 0
+        if sensitivity.neighbour is not None:
+            quick = solve_from(upper, info, start, phase, guess, self.metric_settings,
+                               counters, first_order=True, neighbour=sensitivity.neighbour)
+            iterations = quick.iterations
+            if feasible(quick) and not stopped_short(quick):
+                return quick, iterations, True
+            if on_target(quick.evaluation):
+                guess = quick.x
+            elif (quick.evaluation.status.cut_off
+                  and target_miss(quick.evaluation) <= METRIC_RESTORED_WITHIN):
+                # From the lowest hand-overs the upper stage must climb out of the air: the
+                # plain solve stalls beside the q-alpha placard (~100-700 flights) where the
+                # relaxed one from here converges in ~10-40.
+                relaxed = solve_from(upper, info, start, phase, quick.x, settings, counters,
+                                     without=PLACARD_NAMES)
+                iterations += relaxed.iterations
+                if feasible(relaxed, placards=False):
+                    if worst_violation(relaxed.evaluation) <= 1.0:
+                        return relaxed, iterations, True
+                    plain = solve_from(upper, info, start, phase, guess, settings, counters,
+                                       first_order=True)
+                    iterations += plain.iterations
+                    if feasible(plain):
+                        return plain, iterations, True
+                    return relaxed, iterations, False
+        solved = solve_from(upper, info, start, phase, guess, settings, counters,
+                            first_order=True)
+        iterations += solved.iterations
+        held = True
+        if not feasible(solved):
+            # Most such samples hand over so low that their upper stage meets the target
+            # only beyond a placard (q-alpha): the relaxed solve from where this one
+            # stopped gives the re-plan the continuation's halved steps reached last.
+            relaxed = solve_from(upper, info, start, phase, solved.x, settings, counters,
+                                 without=PLACARD_NAMES)
+            iterations += relaxed.iterations
+            if feasible(relaxed, placards=False):
+                solved, held = relaxed, worst_violation(relaxed.evaluation) <= 1.0
+        return solved, iterations, held
 
     def report_blocks(self, table: Table) -> dict[str, Any]:
         """How many re-plans met the target only beyond a placard."""

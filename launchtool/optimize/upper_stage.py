@@ -25,7 +25,7 @@ from launchtool.optimize.driver import (
     solve_locally,
     worst_violation,
 )
-from launchtool.optimize.nlp import Counters, TrajectoryNLP
+from launchtool.optimize.nlp import Counters, Evaluation, TrajectoryNLP
 from launchtool.optimize.variables import VariableBinding, bind_variables
 from launchtool.simulation.problem import Problem, ProblemInfo
 from launchtool.simulation.run import Handover, Trajectory, handover_at
@@ -140,8 +140,19 @@ def feasible(result: OptimizationResult, placards: bool = True) -> bool:
     """A converged solve that cuts off (in orbit or not) with every target condition and
     (``placards``) every placard within tolerance; its margin may be negative (past an
     empty tank)."""
-    evaluation = result.evaluation
-    if not (result.success and evaluation.status.cut_off):
+    return result.success and on_target(result.evaluation, placards)
+
+
+def target_miss(evaluation: Evaluation) -> float:
+    """The worst target condition's miss, in tolerances (0: none)."""
+    return max((abs(r.error) / r.tolerance for r in evaluation.residuals if r.kind == "eq"),
+               default=0.0)
+
+
+def on_target(evaluation: Evaluation, placards: bool = True) -> bool:
+    """A flight that cuts off (in orbit or not) with every target condition and
+    (``placards``) every placard within tolerance."""
+    if not evaluation.status.cut_off:
         return False
     if placards:
         return worst_violation(evaluation) <= 1.0
