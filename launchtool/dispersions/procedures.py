@@ -437,8 +437,9 @@ class Retarget(Procedure):
         3. Where it stopped cut off with the target's conditions within
            METRIC_RESTORED_WITHIN tolerances but not the placards: first with the
            placards left out, from there. A flight of that optimum that holds them is the
-           full problem's optimum too; else the plain solve from ``guess``, and, when that
-           does not converge, the relaxed optimum (beyond a placard).
+           full problem's optimum too; else the plain solve from it (METRIC_ITERATIONS at
+           most), and, when that does not converge, the relaxed optimum (beyond a
+           placard).
         4. Otherwise: the plain solve (restored first) from ``guess``, and when that does
            not converge the relaxed one from where it stopped."""
         sensitivity = self.sensitivity
@@ -464,8 +465,11 @@ class Retarget(Procedure):
                 if feasible(relaxed, placards=False):
                     if worst_violation(relaxed.evaluation) <= 1.0:
                         return relaxed, iterations, True
-                    plain = solve_from(upper, info, start, phase, guess, settings, counters,
-                                       first_order=True)
+                    # Beyond a placard: an optimum within it is looked for near there (on
+                    # 2400 samples of seeds 0 and 7 none was found, from there or from the
+                    # prediction in 40 iterations: ~50-700 flights each).
+                    plain = solve_from(upper, info, start, phase, relaxed.x,
+                                       self.metric_settings, counters, first_order=True)
                     iterations += plain.iterations
                     if feasible(plain):
                         return plain, iterations, True
