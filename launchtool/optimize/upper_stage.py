@@ -165,6 +165,7 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     fraction, step, last, iterations = 0.0, CONTINUATION_FIRST_STEP, None, 0
     solved = [(0.0, x)]  # (fraction, optimum) of the known start and every converged solve
     failed: set[float] = set()  # fractions short of 1 whose solve failed
+    relaxed_tried = False
     for _ in range(CONTINUATION_SOLVES):
         trial = min(1.0, fraction + step)
         if trial in failed:
@@ -189,6 +190,14 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
             if trial < 1.0:
                 failed.add(trial)
             step *= 0.5
+            if not relaxed_tried:
+                relaxed_tried = True
+                relaxed = solve_from(problem, info, target, phase, x, settings, counters,
+                                     without=PLACARD_NAMES)
+                iterations += relaxed.iterations
+                if feasible(relaxed, placards=False):
+                    return Replan(relaxed, 1.0, iterations,
+                                  placards_held=worst_violation(relaxed.evaluation) <= 1.0)
     relaxed = solve_from(problem, info, target, phase, x, settings, counters,
                           without=PLACARD_NAMES)
     iterations += relaxed.iterations
