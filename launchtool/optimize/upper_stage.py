@@ -165,7 +165,18 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     fraction, step, last, iterations = 0.0, CONTINUATION_FIRST_STEP, None, 0
     solved = [(0.0, x)]  # (fraction, optimum) of the known start and every converged solve
     failed: set[float] = set()  # fractions short of 1 whose solve failed
-    relaxed_tried = False
+    relaxed: tuple[np.ndarray, OptimizationResult] | None = None  # (from, its solve)
+
+    def solve_relaxed() -> OptimizationResult:
+        """The target without the placards, from the last optimum (one solve per point:
+        a solve is deterministic)."""
+        nonlocal relaxed, iterations
+        if relaxed is None or relaxed[0] is not x:
+            relaxed = (x, solve_from(problem, info, target, phase, x, settings, counters,
+                                     without=PLACARD_NAMES))
+            iterations += relaxed[1].iterations
+        return relaxed[1]
+
     for _ in range(CONTINUATION_SOLVES):
         trial = min(1.0, fraction + step)
         if trial in failed:
@@ -186,26 +197,27 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
             if fraction >= 1.0:
                 return Replan(result, 1.0, iterations)
             step = min(2.0 * step, 1.0 - fraction)
-        else:
-            if trial < 1.0:
-                failed.add(trial)
-            step *= 0.5
-            if not relaxed_tried:
-                relaxed_tried = True
-                relaxed = solve_from(problem, info, target, phase, x, settings, counters,
-                                     without=PLACARD_NAMES)
-                iterations += relaxed.iterations
-                if feasible(relaxed, placards=False):
-                    return Replan(relaxed, 1.0, iterations,
-                                  placards_held=worst_violation(relaxed.evaluation) <= 1.0)
-    relaxed = solve_from(problem, info, target, phase, x, settings, counters,
-                          without=PLACARD_NAMES)
-    iterations += relaxed.iterations
-    if feasible(relaxed, placards=False):
+            continue
+        if trial < 1.0:
+            failed.add(trial)
+        step *= 0.5
+        if relaxed is None and (last is None or last.evaluation.margin_kg >= 0.0):
+            # The first failed step on a path that keeps propellant: a sample that meets
+            # the target only beyond a placard (every walk with a failed step on the first
+            # 200 samples of seeds 0 and 7 ended in the relaxed solve) is named so here,
+            # not after the halved steps (~300-800 flights) that fail beside the placard.
+            # A relaxed re-plan that keeps no propellant walks on (of 2000 samples of seed
+            # 0, sample 320, depleted, reached the target within the placards that way).
+            early = solve_relaxed()
+            if feasible(early, placards=False) and early.evaluation.margin_kg >= 0.0:
+                return Replan(early, 1.0, iterations,
+                              placards_held=worst_violation(early.evaluation) <= 1.0)
+    end = solve_relaxed()
+    if feasible(end, placards=False):
         # Its flight may meet the placards after all (then it is the full problem's
         # optimum too: a relaxation's optimum that is feasible).
-        return Replan(relaxed, 1.0, iterations,
-                      placards_held=worst_violation(relaxed.evaluation) <= 1.0)
+        return Replan(end, 1.0, iterations,
+                      placards_held=worst_violation(end.evaluation) <= 1.0)
     return None if last is None else Replan(last, fraction, iterations)
 
 
