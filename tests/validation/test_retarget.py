@@ -243,3 +243,60 @@ def test_a_re_plans_solve_leaves_the_first_order_report_out(retarget) -> None:
     assert math.isfinite(full.optimality) and full.active is not None
     assert math.isnan(bare.optimality) and bare.active is None
     assert bare_flights <= full_flights
+
+
+def test_a_walk_whose_step_fails_beside_a_placard_is_named_beyond_it_at_once(retarget,
+                                                                            monkeypatch
+                                                                            ) -> None:
+    """Sample 34 hands over so low that its upper stage meets the target only beyond the
+    q-alpha placard: its continuation's first step (a quarter of the way) fails beside the
+    placard, and the relaxed solve at the sample's own start from the plan's optimum names
+    it beyond a placard there: two solves in ~220 flights, where the halved steps went on
+    for seven more (~710 flights), four of them converging, three failing beside the
+    placard, to the same relaxed solve. The re-plan is the one the relaxed solve from a
+    point further along the path reaches."""
+    import launchtool.optimize.upper_stage as upper_stage
+    from launchtool.dispersions.inputs import apply_inputs
+    from launchtool.optimize.nlp import Counters
+    from launchtool.optimize.upper_stage import (
+        PLACARD_NAMES,
+        UpperStageStart,
+        feasible,
+        replan_by_continuation,
+    )
+
+    procedure, draws = retarget
+    values = _values(draws, 34)
+    upper = apply_inputs(procedure.upper_problem, procedure.upper_info,
+                         procedure.upper_inputs, values)
+    start = UpperStageStart.of(procedure.fly_plan(values), procedure.handover_phase, upper)
+    assert procedure.plan_start is not None and procedure.sensitivity is not None
+    solves: list[tuple[bool, bool]] = []  # (relaxed, converged) of every solve
+    solve = upper_stage.solve_from
+
+    def counted(*args, **kwargs):
+        result = solve(*args, **kwargs)
+        relaxed = bool(kwargs.get("without"))
+        solves.append((relaxed, feasible(result, placards=not relaxed)))
+        return result
+
+    monkeypatch.setattr(upper_stage, "solve_from", counted)
+    counters = Counters()
+    replan = replan_by_continuation(upper, procedure.upper_info, procedure.handover_phase,
+                                    procedure.plan_start, procedure.sensitivity.x, start,
+                                    procedure.settings, counters)
+    assert replan is not None and replan.fraction == 1.0
+    assert replan.placards_held is False and replan.result.evaluation.margin_kg > 0.0
+    assert solves == [(False, False), (True, True)]
+    assert counters.trajectories < 450
+
+    # The path's optimum an eighth of the way (the halved step the walk took next), and
+    # the relaxed solve from there: the same re-plan.
+    plan, phase, info = procedure.plan_start, procedure.handover_phase, procedure.upper_info
+    eighth = solve(upper, info, plan.toward(start, 0.125), phase, procedure.sensitivity.x,
+                   procedure.settings, Counters())
+    assert feasible(eighth)
+    later = solve(upper, info, start, phase, eighth.x, procedure.settings, Counters(),
+                  without=PLACARD_NAMES)
+    assert feasible(later, placards=False)
+    assert abs(later.evaluation.margin_kg - replan.result.evaluation.margin_kg) < 0.01
