@@ -157,10 +157,13 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     A warm start from far off (an upper stage handed over low, that dives back into the
     air and cuts off in it or impacts, or lofted) lies where the margin and the insertion
     conditions jump from one flight to the next; the optimum moves smoothly with the
-    hand-over instead. When the last steps fail, the target is solved for once more with
-    the placards left out of the NLP: a re-plan that meets the target only beyond a placard
-    (an upper stage that must climb out of the air at a large angle of attack) is reported
-    as such (``placards_held`` False), not as unconverged. None: not even that converged."""
+    hand-over instead. At the first failed step of a path whose optima keep propellant, and
+    when the last steps fail, the target is solved for with the placards left out of the
+    NLP, from the last optimum: a re-plan that meets the target only beyond a placard (an
+    upper stage that must climb out of the air at a large angle of attack) is reported as
+    such (``placards_held`` False), not as unconverged; the first such solve ends the walk
+    when it converges with propellant left (else the walk goes on). None: neither a step
+    nor the last relaxed solve converged."""
     x = np.asarray(x_known, dtype=float)
     fraction, step, last, iterations = 0.0, CONTINUATION_FIRST_STEP, None, 0
     solved = [(0.0, x)]  # (fraction, optimum) of the known start and every converged solve
@@ -203,11 +206,13 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
         step *= 0.5
         if relaxed is None and (last is None or last.evaluation.margin_kg >= 0.0):
             # The first failed step on a path that keeps propellant: a sample that meets
-            # the target only beyond a placard (every walk with a failed step on the first
-            # 200 samples of seeds 0 and 7 ended in the relaxed solve) is named so here,
-            # not after the halved steps (~300-800 flights) that fail beside the placard.
-            # A relaxed re-plan that keeps no propellant walks on (of 2000 samples of seed
-            # 0, sample 320, depleted, reached the target within the placards that way).
+            # the target only beyond a placard is named so here, not after the halved
+            # steps that fail beside the placard too (300-800 flights on the tail of seed
+            # 0). Of the 2000 samples of seed 0, every walk with a failed step ended in the
+            # relaxed solve but one: sample 320, depleted, whose path's optima keep no
+            # propellant from three quarters of the way on, reached the target within the
+            # placards at its third try at the sample's own start. A relaxed re-plan that
+            # keeps no propellant walks on too (the walk may find more).
             early = solve_relaxed()
             if feasible(early, placards=False) and early.evaluation.margin_kg >= 0.0:
                 return Replan(early, 1.0, iterations,
