@@ -162,8 +162,8 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     NLP, from the last optimum: a re-plan that meets the target only beyond a placard (an
     upper stage that must climb out of the air at a large angle of attack) is reported as
     such (``placards_held`` False), not as unconverged; the first such solve ends the walk
-    when it converges with propellant left (else the walk goes on). None: neither a step
-    nor the last relaxed solve converged."""
+    when it converges beyond a placard with propellant left (else the walk goes on). None:
+    neither a step nor the last relaxed solve converged."""
     x = np.asarray(x_known, dtype=float)
     fraction, step, last, iterations = 0.0, CONTINUATION_FIRST_STEP, None, 0
     solved = [(0.0, x)]  # (fraction, optimum) of the known start and every converged solve
@@ -213,10 +213,13 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
             # propellant from three quarters of the way on, reached the target within the
             # placards at its third try at the sample's own start. A relaxed re-plan that
             # keeps no propellant walks on too (the walk may find more).
+            # One whose flight holds the placards walks on too: it may be a point where
+            # SLSQP stopped short (seed 7's sample 47 at 5648.6 kg, where the walk reaches
+            # 6153.4 kg at the sample's own start).
             early = solve_relaxed()
-            if feasible(early, placards=False) and early.evaluation.margin_kg >= 0.0:
-                return Replan(early, 1.0, iterations,
-                              placards_held=worst_violation(early.evaluation) <= 1.0)
+            if (feasible(early, placards=False) and early.evaluation.margin_kg >= 0.0
+                    and worst_violation(early.evaluation) > 1.0):
+                return Replan(early, 1.0, iterations, placards_held=False)
     end = solve_relaxed()
     if feasible(end, placards=False):
         # Its flight may meet the placards after all (then it is the full problem's
