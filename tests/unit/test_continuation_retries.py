@@ -22,11 +22,12 @@ class _Start:
 
 
 def _solves(monkeypatch: pytest.MonkeyPatch, failing: set[float], relaxed_converges: bool,
-            path_margin_kg: float = 1000.0, relaxed_margin_kg: float = 500.0
-            ) -> tuple[list[object], object]:
+            path_margin_kg: float = 1000.0, relaxed_margin_kg: float = 500.0,
+            worst_violation: float = 2.0) -> tuple[list[object], object]:
     """The fractions the continuation solves at (``"relaxed"``: the placard-free solve,
     from the optimum named after it), each step failing exactly at ``failing``, the relaxed
-    solve converging as told; and what the continuation returned."""
+    solve converging as told, every flight's worst violation ``worst_violation``
+    (tolerances); and what the continuation returned."""
     solved: list[object] = []
 
     def solve_from(problem, info, start, phase, x, settings, counters,
@@ -43,7 +44,7 @@ def _solves(monkeypatch: pytest.MonkeyPatch, failing: set[float], relaxed_conver
     monkeypatch.setattr(upper_stage, "solve_from", solve_from)
     monkeypatch.setattr(upper_stage, "feasible", lambda result, placards=True:
                         result.converged)
-    monkeypatch.setattr(upper_stage, "worst_violation", lambda evaluation: 2.0)
+    monkeypatch.setattr(upper_stage, "worst_violation", lambda evaluation: worst_violation)
     replan = upper_stage.replan_by_continuation(None, None, 0, _Start(), np.array([0.0]),
                                                 None, None, None)
     return solved, replan
@@ -97,3 +98,13 @@ def test_the_relaxed_solve_from_an_optimum_is_solved_once(monkeypatch) -> None:
                              relaxed_converges=False)
     assert solved.count(("relaxed", 0.0)) == 1 and solved[1] == ("relaxed", 0.0)
     assert len(solved) == 9 and replan is None
+
+
+def test_a_relaxed_flight_within_the_placards_does_not_end_the_walk(monkeypatch) -> None:
+    """It may be where SLSQP stopped short (seed 7's sample 47: 5648.2 kg, where the walk
+    reaches 6153.4): the walk goes on, and its own end is the re-plan."""
+    solved, replan = _solves(monkeypatch, {0.75}, relaxed_converges=True,
+                             worst_violation=0.5)
+    assert solved == [0.25, 0.75, ("relaxed", 0.25), 0.5, 1.0]
+    assert replan.fraction == 1.0 and replan.placards_held is True
+    assert replan.result.x[0] == 1.0 and replan.result.evaluation.margin_kg == 1000.0
