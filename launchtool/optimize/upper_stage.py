@@ -207,15 +207,15 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
         if relaxed is None and (last is None or last.evaluation.margin_kg >= 0.0):
             # The first failed step on a path that keeps propellant: a sample that meets
             # the target only beyond a placard is named so here, not after the halved
-            # steps that fail beside the placard too (300-800 flights on the tail of seed
-            # 0). Of the 2000 samples of seed 0, every walk with a failed step ended in the
-            # relaxed solve but one: sample 320, depleted, whose path's optima keep no
-            # propellant from three quarters of the way on, reached the target within the
-            # placards at its third try at the sample's own start. A relaxed re-plan that
-            # keeps no propellant walks on too (the walk may find more).
-            # One whose flight holds the placards walks on too: it may be a point where
-            # SLSQP stopped short (seed 7's sample 47 at 5648.6 kg, where the walk reaches
-            # 6153.4 kg at the sample's own start).
+            # steps that fail beside the placard too (280-460 flights a sample of seed 0's
+            # tail). Of the 2000 samples of seed 0 (BLAS on its own threads) every walk
+            # with a failed step ended in the relaxed solve but one: sample 320, depleted,
+            # whose path's optima keep no propellant from three quarters of the way on,
+            # reached the target within the placards at its third try at the sample's own
+            # start. A relaxed re-plan that keeps no propellant walks on too (the walk may
+            # find more), and so does one whose flight holds the placards: it may be where
+            # SLSQP stopped short (seed 7's sample 47 at 5648.2 kg; the walk reaches 6153.4
+            # kg at the sample's own start).
             early = solve_relaxed()
             if (feasible(early, placards=False) and early.evaluation.margin_kg >= 0.0
                     and worst_violation(early.evaluation) > 1.0):
