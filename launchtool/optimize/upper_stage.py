@@ -174,14 +174,29 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
     A warm start from far off (an upper stage handed over low, that dives back into the
     air and cuts off in it or impacts, or lofted) lies where the margin and the insertion
     conditions jump from one flight to the next; the optimum moves smoothly with the
-    hand-over instead. When the last steps fail, the target is solved for once more with
-    the placards left out of the NLP: a re-plan that meets the target only beyond a placard
-    (an upper stage that must climb out of the air at a large angle of attack) is reported
-    as such (``placards_held`` False), not as unconverged. None: not even that converged."""
+    hand-over instead. At the first failed step of a path whose optima keep propellant, and
+    when the last steps fail, the target is solved for with the placards left out of the
+    NLP, from the last optimum: a re-plan that meets the target only beyond a placard (an
+    upper stage that must climb out of the air at a large angle of attack) is reported as
+    such (``placards_held`` False), not as unconverged; the first such solve ends the walk
+    when it converges beyond a placard with propellant left (else the walk goes on). None:
+    neither a step nor the last relaxed solve converged."""
     x = np.asarray(x_known, dtype=float)
     fraction, step, last, iterations = 0.0, CONTINUATION_FIRST_STEP, None, 0
     solved = [(0.0, x)]  # (fraction, optimum) of the known start and every converged solve
     failed: set[float] = set()  # fractions short of 1 whose solve failed
+    relaxed: tuple[np.ndarray, OptimizationResult] | None = None  # (from, its solve)
+
+    def solve_relaxed() -> OptimizationResult:
+        """The target without the placards, from the last optimum (one solve per point:
+        a solve is deterministic)."""
+        nonlocal relaxed, iterations
+        if relaxed is None or relaxed[0] is not x:
+            relaxed = (x, solve_from(problem, info, target, phase, x, settings, counters,
+                                     without=PLACARD_NAMES))
+            iterations += relaxed[1].iterations
+        return relaxed[1]
+
     for _ in range(CONTINUATION_SOLVES):
         trial = min(1.0, fraction + step)
         if trial in failed:
@@ -202,18 +217,32 @@ def replan_by_continuation(problem: Problem, info: ProblemInfo, phase: int,
             if fraction >= 1.0:
                 return Replan(result, 1.0, iterations)
             step = min(2.0 * step, 1.0 - fraction)
-        else:
-            if trial < 1.0:
-                failed.add(trial)
-            step *= 0.5
-    relaxed = solve_from(problem, info, target, phase, x, settings, counters,
-                          without=PLACARD_NAMES)
-    iterations += relaxed.iterations
-    if feasible(relaxed, placards=False):
+            continue
+        if trial < 1.0:
+            failed.add(trial)
+        step *= 0.5
+        if relaxed is None and (last is None or last.evaluation.margin_kg >= 0.0):
+            # The first failed step on a path that keeps propellant: a sample that meets
+            # the target only beyond a placard is named so here, not after the halved
+            # steps that fail beside the placard too (280-460 flights a sample of seed 0's
+            # tail). Of the 2000 samples of seed 0 (BLAS on its own threads) every walk
+            # with a failed step ended in the relaxed solve but one: sample 320, depleted,
+            # whose path's optima keep no propellant from three quarters of the way on,
+            # reached the target within the placards at its third try at the sample's own
+            # start. A relaxed re-plan that keeps no propellant walks on too (the walk may
+            # find more), and so does one whose flight holds the placards: it may be where
+            # SLSQP stopped short (seed 7's sample 47 at 5648.2 kg; the walk reaches 6153.4
+            # kg at the sample's own start).
+            early = solve_relaxed()
+            if (feasible(early, placards=False) and early.evaluation.margin_kg >= 0.0
+                    and worst_violation(early.evaluation) > 1.0):
+                return Replan(early, 1.0, iterations, placards_held=False)
+    end = solve_relaxed()
+    if feasible(end, placards=False):
         # Its flight may meet the placards after all (then it is the full problem's
         # optimum too: a relaxation's optimum that is feasible).
-        return Replan(relaxed, 1.0, iterations,
-                      placards_held=worst_violation(relaxed.evaluation) <= 1.0)
+        return Replan(end, 1.0, iterations,
+                      placards_held=worst_violation(end.evaluation) <= 1.0)
     return None if last is None else Replan(last, fraction, iterations)
 
 
