@@ -452,10 +452,12 @@ def _slsqp_in_metric(cache: _Cache, z0: np.ndarray, bounds: Bounds, metric: np.n
     return result
 
 
-# Tolerances: a start missing no condition by more is solved in the metric given, unrestored.
-# On the sample mission's retarget (seed 0) such starts converged in ~20 flights against
-# ~30 restored first; from starts 700-1000 tolerances off the metric's first steps left
-# the ascent (the linearised constraints are far from the flight's there).
+# Tolerances: a start missing no condition by more is solved in the metric given at once; a
+# farther one is first brought within METRIC_RESTORED_WITHIN by secant steps (from starts
+# 700-1000 tolerances off, the metric's own first steps left the ascent: the linearised
+# constraints are far from the flight's there), and a solve whose iterate strays beyond
+# METRIC_START_WITHIN again is given up. On the sample mission's retarget (seed 0) starts
+# within it converged in ~20 flights against ~30 restored by the least squares first.
 METRIC_START_WITHIN = 100.0
 METRIC_RESTORED_WITHIN = 30.0
 METRIC_RESTORE_EVALUATIONS = 8  # flights of that restoration, at most
@@ -472,6 +474,8 @@ def _unrestored_result(nlp: TrajectoryNLP, cache: _Cache, z: np.ndarray, start: 
                  f"{METRIC_RESTORE_EVALUATIONS} secant steps: too far off for the "
                  "neighbour's metric"), iterations=0, trajectories=nlp.counters.trajectories,
         wall_s=time.perf_counter() - start, evaluation=cache.evaluation, initial=initial)
+
+
 HESSIAN_STEP = 1e-3  # of a Lagrangian Hessian's differences, scaled, times max(1, |z|)
 # The metric's eigenvalues are held at least this fraction of its largest: positive
 # definite, and its frame no steeper than 1e3 times the metric's widest direction.
@@ -515,6 +519,7 @@ def neighbour_of(cache: _Cache, z: np.ndarray, bounds: Bounds) -> Neighbour | No
         return grad_f - jac.T @ multipliers
 
     base = gradient_of_lagrangian(z)
+    equality_jacobian = cache.gradients(z)[1]  # (kept: the point's gradients just made)
     steps = HESSIAN_STEP * np.maximum(1.0, np.abs(z))
     steps = np.where(z + steps > bounds.ub, -steps, steps)
     hessian = np.zeros((z.size, z.size))
@@ -524,7 +529,6 @@ def neighbour_of(cache: _Cache, z: np.ndarray, bounds: Bounds) -> Neighbour | No
         cache.at(moved)
         hessian[:, j] = (gradient_of_lagrangian(moved) - base) / steps[j]
     hessian = 0.5 * (hessian + hessian.T)
-    equality_jacobian = cache.gradients(z)[1]
     if not (np.all(np.isfinite(hessian)) and np.all(np.isfinite(equality_jacobian))):
         return None
     eigenvalues, vectors = np.linalg.eigh(hessian)
