@@ -43,6 +43,8 @@ TARGETS = {
     "dispersions_open_loop_samples_per_s": ">= 1200 (2 workers; issue 22)",
     "dispersions_open_loop_1_worker_samples_per_s": "(no target: the 2-worker speedup's base)",
     "dispersions_open_loop_2_workers_speedup": ">= 1.8 (2 workers over 1; issue 22)",
+    "machine_2_process_speedup": "(no target: the host's own, the same flights in 2 processes "
+                                 "beside the pairs; the bound of the line above)",
     "dispersions_retarget_samples_per_s": ">= 80 (2 workers; issue 22)",
     "dispersions_retarget_2000_wall_s": "<= 420 (7 min)",
     "guided_to_open_loop_cost_ratio": "<= 1.5",
@@ -74,7 +76,7 @@ TARGETS = {
                                     "2 workers, the whole command)",
 }
 DASK_RUNS = 3  # alternating pool and Dask runs of 2000 samples: the median of each
-SCALING_RUNS = 3  # alternating 2- and 1-worker open-loop runs: the median of each
+SCALING_RUNS = 5  # pairs of 1- and 2-worker open-loop runs (the speedup: their ratios' median)
 RSS_POLL_S = 0.1
 
 
@@ -292,19 +294,30 @@ def bench_dispersions(figures: dict[str, float], full: bool) -> None:
 
 
 def bench_open_loop_scaling(figures: dict[str, float], plan_dir: Path) -> None:
-    """2000 open-loop samples on 2 workers and on 1 (this process alone), medians of
-    SCALING_RUNS alternating runs, each rate as the report states it (the local pool's
-    start-up counted: with --steering no plan hides it), and the 2-worker speedup."""
+    """2000 open-loop samples on 1 worker (this process alone) and on 2, SCALING_RUNS pairs
+    of runs back to back, each rate as the report states it (the local pool's start-up
+    counted: with --steering no plan hides it). The rates are the medians of their runs;
+    the 2-worker speedup is the median of the pairs' ratios: on a shared host the machine's
+    speed drifts between runs, and the two runs of a pair see about the same machine. Each
+    pair also measures the machine's own 2-process speedup of the same flights with no
+    dispersion machinery (benchmarks/machine_scaling.py): what the host gave two processes
+    then, the bound of the pool's."""
     open_loop = ("--samples", "2000", "--procedure", "open_loop")
     rates: dict[str, list[float]] = {"1": [], "2": []}
+    machine = []
     for _ in range(SCALING_RUNS):
         for workers in rates:
             rates[workers].append(_dispersions(plan_dir, *open_loop, parallel=(
                 "--workers", workers), out=plan_dir / f"open_loop_{workers}")["samples_per_s"])
+        machine.append(float(subprocess.run(
+            [sys.executable, str(REPO / "benchmarks" / "machine_scaling.py"), str(HEAVY)],
+            check=True, capture_output=True, text=True).stdout))
     one, two = (statistics.median(rates[workers]) for workers in ("1", "2"))
     figures["dispersions_open_loop_samples_per_s"] = two
     figures["dispersions_open_loop_1_worker_samples_per_s"] = one
-    figures["dispersions_open_loop_2_workers_speedup"] = two / one
+    figures["dispersions_open_loop_2_workers_speedup"] = statistics.median(
+        b / a for a, b in zip(rates["1"], rates["2"], strict=True))
+    figures["machine_2_process_speedup"] = statistics.median(machine)
 
 
 def bench_availability(figures: dict[str, float], full: bool) -> None:

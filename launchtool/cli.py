@@ -684,6 +684,9 @@ def performance(
                           "marked in the table with the optimiser's message)")
 
 
+PROGRESS_REFRESH_PER_S = 4  # the samples' bar on a terminal: redraws a second
+
+
 class _SampleProgress:
     """The samples' progress bar: done of total, samples/s of this run's flights, ETA."""
 
@@ -699,10 +702,16 @@ class _SampleProgress:
         )
 
         self._clock = time.perf_counter
+        # The bar is redrawn by a thread of its own only on a terminal (where it is seen),
+        # PROGRESS_REFRESH_PER_S times a second; elsewhere (a log, a pipe) it is drawn once,
+        # as it stops. Each redraw is CPU taken from the workers flying on the same cores
+        # (a 2-worker open-loop run: ~30 ms of this process's CPU at rich's 10 a second).
+        console = terminal.console
         self._bar = Progress(TextColumn("samples"), BarColumn(), MofNCompleteColumn(),
                              TextColumn("{task.fields[rate]}"), TimeRemainingColumn(),
-                             console=terminal.console, transient=False,
-                             disable=terminal.quiet)
+                             console=console, transient=False, disable=terminal.quiet,
+                             auto_refresh=console.is_terminal,
+                             refresh_per_second=PROGRESS_REFRESH_PER_S)
         self._task = self._bar.add_task("samples", total=None, rate="")
         self._start = 0.0
 

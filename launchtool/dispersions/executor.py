@@ -99,7 +99,9 @@ class ProcessExecutor:
                  flyer: ChunkFlyer | None = None):
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
-        self._ending: list[multiprocessing.process.BaseProcess] = []  # told to end, not waited for
+        # The pools told to end and not waited for: their manager threads, each of which
+        # joins its pool's processes as they exit.
+        self._ending: list[threading.Thread] = []
         self._flyer: ChunkFlyer | None = None  # what the pool's processes hold already
         self._forked = False  # the pool's processes are forks of this one
         if flyer is not None:
@@ -138,8 +140,8 @@ class ProcessExecutor:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
-        for process in self._ending:
-            process.join()
+        for manager in self._ending:  # it alone waits for the processes: a second waiter
+            manager.join()  # could reap one first and leave it counted as running
         self._ending = []
 
     def run(self, flyer: ChunkFlyer, chunks: dict[int, np.ndarray]
@@ -197,9 +199,11 @@ class ProcessExecutor:
             finished = True
         finally:
             if finished:  # every chunk in: the idle processes end on their own
-                # (the pool forgets its processes as it is shut down: kept to wait for)
-                self._ending = list((pool._processes or {}).values())
+                # (the pool forgets its manager thread as it is shut down: kept to wait for)
+                manager = pool._executor_manager_thread
                 pool.shutdown(wait=False)
+                if manager is not None:
+                    self._ending.append(manager)
             else:  # interrupted or failed: drop the queued chunks instead of flying them all
                 pool.shutdown(wait=True, cancel_futures=True)
             if payload_path is not None:  # every process that flew has read it
@@ -310,10 +314,28 @@ def fly_and_commit(flyer: ChunkFlyer, executor: Executor, store: ChunkStore,
     return flown
 
 
+TAIL_SHARE = 4  # a chunk of the run's end takes this fraction (1/4) of the samples left
+TAIL_SMALLEST = 10  # ... and never fewer than a tenth of a full chunk
+
+
 def split(samples: int, chunk_size: int) -> dict[int, np.ndarray]:
-    """Chunk id -> sample indices (consecutive)."""
-    return {k: np.arange(start, min(start + chunk_size, samples))
-            for k, start in enumerate(range(0, samples, chunk_size))}
+    """Chunk id -> sample indices (consecutive): ``chunk_size`` a chunk, except at the end,
+    where each chunk takes a quarter of the samples left (at least a tenth of
+    ``chunk_size``, one sample at least). The workers fly chunks in id order, each taking
+    the next as it finishes one, so the last full chunk would keep one worker flying while
+    the others wait (half a chunk on average, ~30 ms of a 2-worker open-loop run's
+    ~1.3 s); the shrinking chunks end the workers within a small one of each other. The
+    split depends on the set alone (never on the workers): a resumed run finds the same
+    chunks."""
+    smallest = max(1, chunk_size // TAIL_SMALLEST)
+    chunks: dict[int, np.ndarray] = {}
+    start = 0
+    while start < samples:
+        left = samples - start
+        size = min(chunk_size, max(smallest, -(-left // TAIL_SHARE)), left)
+        chunks[len(chunks)] = np.arange(start, start + size)
+        start += size
+    return chunks
 
 
 def input_hash(files: InputFiles, settings: dict) -> str:

@@ -22,8 +22,9 @@ import numpy as np
 import pytest
 import yaml
 
-from launchtool.dispersions.availability import REASONS
+from launchtool.dispersions.availability import CHUNK_SIZE, REASONS
 from launchtool.dispersions.drawn_winds import WIND_SPAWN_KEY
+from launchtool.dispersions.executor import split
 from launchtool.dispersions.inputs import load_inputs
 from launchtool.dispersions.worker import one_blas_thread
 from launchtool.optimize.day_of_launch import DayDesign, DayOfLaunchDesigner, DesignSettings
@@ -43,7 +44,7 @@ from tests.winds_support import CAPE_MODEL, refused
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
 SEED = 3  # its January draw 6 is a q-alpha no-go day (checked below): both kinds of row
-SAMPLES = 8  # a month: 16 draws, two chunks (10 and 6)
+SAMPLES = 8  # a month: 16 draws, several chunks (split: 4, 3, 3, 2, 1, 1, 1, 1)
 
 
 @pytest.fixture(scope="module")
@@ -183,7 +184,8 @@ def test_resume_after_kill_gives_the_uninterrupted_files(plan: Path, serial: Pat
     assert resumed.returncode == 0, resumed.stderr
     _same(_contents(serial), _contents(out))
     report = json.loads((out / "report.json").read_text())
-    assert report["run"]["flown_draws"] == SAMPLES * 2 - 10  # the second chunk alone
+    first = split(SAMPLES * 2, CHUNK_SIZE)[0]
+    assert report["run"]["flown_draws"] == SAMPLES * 2 - len(first)  # all but the first
 
 
 @pytest.mark.slow
@@ -206,13 +208,14 @@ def test_ctrl_c_keeps_the_chunks_and_resume_finishes(plan: Path, tmp_path: Path,
     lines = [line for line in err.strip().splitlines() if line.startswith("error")]
     assert "Traceback" not in err and len(lines) == 1 and "--resume" in lines[0], err
     assert not (out / "report.json").exists() and not (out / "manifest.json").exists()
-    kept = len(list((out / ".chunks").glob("chunk_*.npz")))
-    assert 1 <= kept < 3
+    kept = [int(p.stem.split("_")[1]) for p in (out / ".chunks").glob("chunk_*.npz")]
+    assert 1 <= len(kept) < 3
     resumed = run_cli_in_process(*arguments, "--resume")
     assert resumed.returncode == 0, resumed.stderr
     report = json.loads((out / "report.json").read_text())
     assert report["by_month"][0]["samples"] == 30
-    assert report["run"]["flown_draws"] == 30 - 10 * kept
+    chunks = split(30, CHUNK_SIZE)
+    assert report["run"]["flown_draws"] == 30 - sum(len(chunks[k]) for k in kept)
 
 
 # -- bad input: refused before anything is read, flown or written -----------------------------

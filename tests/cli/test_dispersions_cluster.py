@@ -43,7 +43,8 @@ from tests.conftest import (
 )
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
-SAMPLES = 60  # retarget: 6 chunks of 10, so both workers fly and a kill lands mid-run
+SAMPLES = 60  # retarget: 13 chunks (10, 10, 10, 8, ... 1), so both workers fly and a kill
+# lands mid-run
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from launchtool.dispersions.executor import fork_is_safe
+from launchtool.dispersions.executor import fork_is_safe, split
 from tests.conftest import MISSIONS, REPO, one_start_plan
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
@@ -87,7 +87,7 @@ def test_workers_given_the_plan_are_forked_warm(plan: Path, tmp_path: Path) -> N
                                  "--steering", str(plan))
     assert [e for e in events if e[0] != "chunk"] == [("warm", parent)]
     flown_by = Counter(pid for event, pid in events if event == "chunk")
-    assert sum(flown_by.values()) == 12  # 600 samples in chunks of 50, each flown once
+    assert sum(flown_by.values()) == len(split(600, 50))  # each chunk flown once
     assert flown_by and parent not in flown_by
 
 
@@ -112,7 +112,7 @@ def test_a_single_threaded_process_may_fork_and_a_threaded_one_not() -> None:
     runs none; this one, under pytest-xdist, may run its own)."""
     import threading
 
-    script = ("from launchtool.dispersions.executor import fork_is_safe\n"
+    script = ("from launchtool.dispersions.executor import fork_is_safe, split\n"
               "print(fork_is_safe())")
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                             cwd=REPO, timeout=600)

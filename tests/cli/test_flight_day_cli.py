@@ -37,7 +37,7 @@ from tests.conftest import (
 from tests.netcdf_support import assert_reads_as_netcdf
 
 HEAVY = MISSIONS / "heavy_185km.yaml"
-SAMPLES = 16  # 4 chunks of 4
+SAMPLES = 16  # 8 chunks (4, 3, 3, 2, 1, 1, 1, 1)
 Q_ALPHA_LIMIT = 1745.0
 
 
