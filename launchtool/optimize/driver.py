@@ -86,8 +86,10 @@ class _Cache:
         # deterministic, so the one kept is the one the batch would fly.
         first = 1 if _same(z, self.z) else 0
         rows = zs[first:]
-        evaluations = nlp.evaluate(np.array([nlp.full_x(row) for row in rows])) if len(rows) \
-            else []
+        # Each perturbation flown on from the point's flight where the phase its variable
+        # steers starts (the same flight to the bit: TrajectoryNLP.evaluate).
+        evaluations = nlp.evaluate(np.array([nlp.full_x(row) for row in rows]),
+                                   base=nlp.full_x(z)) if len(rows) else []
         if not first:
             self.z, self.evaluation, self.values = (z.copy(), evaluations[0],
                                                     self._scaled(evaluations[0]))

@@ -7,7 +7,9 @@ to the remaining insertion conditions (equalities) and the placards (inequalitie
 
 Smoothness: every phase keeps the number of RK4 steps of the initial guess (frozen), and
 events are located exactly, so J and c are smooth in x (DESIGN.md 2.6). Derivatives are
-forward differences computed as one parallel batch of perturbed trajectories.
+forward differences computed as one parallel batch of perturbed trajectories; a perturbed
+trajectory whose variables steer only later phases is flown on from the point's own flight
+where the first of those phases starts (:meth:`TrajectoryNLP.evaluate`'s ``base``).
 """
 
 from __future__ import annotations
@@ -19,9 +21,12 @@ import numpy as np
 
 from launchtool.config.mission import InsertionTarget, Mission
 from launchtool.config.vehicle import G0_MPS2
+from launchtool.dynamics.state import MODEL_6DOF
+from launchtool.guidance.steering import LAW_GUIDED
 from launchtool.optimize.variables import CaseBuilder, VariableBinding
-from launchtool.simulation.batch import BatchResult, propagate_cases
+from launchtool.simulation.batch import BatchResult, Resume, propagate_cases
 from launchtool.simulation.orbit import orbit_conditions
+from launchtool.simulation.phases import END_INSERTION
 from launchtool.simulation.problem import Problem, ProblemInfo, phase_configuration
 from launchtool.simulation.results import PhaseRecord, Status
 from launchtool.simulation.run import Handover, start_of
@@ -122,6 +127,12 @@ class TrajectoryNLP:
             frozen[flown] = steps[flown]
             self.problem = problem._replace(phases=problem.phases._replace(steps=frozen))
             self.builder = CaseBuilder(self.problem, info, bindings)
+        self._resumable = resumable_phases(self.problem, self.handover.phase)
+        # The variables' first phase steered: a law's own; anything else moves the flight
+        # from its start.
+        self._steers = [b.phase if b.kind == "law" else self.handover.phase
+                        for b in bindings]
+        self._kept: tuple[np.ndarray, BatchResult] | None = None  # the last batch evaluated
         final = info.final_elements
         self.final_isp_s = float(np.mean([info.vehicle.elements[e].effective_isp_s()
                                           for e in final]))
@@ -164,14 +175,42 @@ class TrajectoryNLP:
                 if frozen[p] > 0 and sized[p] > 0 and frozen[p] < SIZING_SLACK * sized[p]]
 
     # -- batches ------------------------------------------------------------------------
-    def _run(self, xs: np.ndarray) -> BatchResult:
+    def _run(self, xs: np.ndarray, keep_starts: bool = False,
+             resume: Resume | None = None) -> BatchResult:
         self.counters.trajectories += xs.shape[0]
         self.counters.batches += 1
-        return propagate_cases(self.builder.cases(xs), start=self.handover)
+        return propagate_cases(self.builder.cases(xs), start=self.handover,
+                               keep_starts=keep_starts, resume=resume)
 
-    def evaluate(self, xs: np.ndarray) -> list[Evaluation]:
-        """Fly every row of ``xs`` (physical units, all variables)."""
-        batch = self._run(xs)
+    def _resume(self, xs: np.ndarray, base: np.ndarray) -> Resume | None:
+        """How the rows of ``xs`` are flown on from the flight of ``base``: kept from the
+        last batch evaluated, or ``xs[0]`` itself; each row from the first phase a
+        variable it differs from ``base`` in steers, where that phase may be resumed."""
+        kept = self._kept
+        row = None if kept is None else next(
+            (r for r, x in enumerate(kept[0]) if np.array_equal(x, base)), None)
+        if row is not None:
+            resume_base: BatchResult | None = kept[1]
+        elif np.array_equal(xs[0], base):
+            resume_base, row = None, 0
+        else:
+            return None
+        first = self.handover.phase
+        phases = []
+        for x in xs:
+            p = min((self._steers[j] for j in np.flatnonzero(x != base)), default=first)
+            phases.append(p if p > first and self._resumable[p] else first)
+        return Resume(resume_base, row, phases)
+
+    def evaluate(self, xs: np.ndarray, base: np.ndarray | None = None) -> list[Evaluation]:
+        """Fly every row of ``xs`` (physical units, all variables). ``base``: a point flown
+        in the last batch evaluated or as ``xs[0]``, from whose flight every row that
+        differs from it only in later phases' laws is flown on where the first of those
+        phases starts (a forward difference's perturbations): the flight before that
+        phase is the base's to the bit, and so is the rest (:func:`resumable_phases`)."""
+        batch = self._run(xs, keep_starts=True,
+                          resume=None if base is None else self._resume(xs, base))
+        self._kept = (xs.copy(), batch)
         earth = self.info.mission.environment.earth
         names, event_names = self.info.phase_names, self.info.event_names
         target, placards_set = self.target, self.placards
@@ -291,6 +330,23 @@ class TrajectoryNLP:
         if self.reserve_kg is not None:
             return -evaluation.payload_kg / margin_scale_kg, eq, ineq
         return -evaluation.margin_kg / margin_scale_kg, eq, ineq
+
+
+def resumable_phases(problem: Problem, first_phase: int) -> np.ndarray:
+    """Which phases of ``problem``, handed over at ``first_phase``, a flight may be resumed
+    at (:func:`launchtool.simulation.propagator.propagate`'s ``start_phase``) and fly on
+    to the bit as the whole flight does: those after the first, in a point-mass model (the
+    6DOF flight computer's memory is not kept), after no guided phase (nor its guidance's
+    memory) and no insertion (after which the flight's status is no longer running)."""
+    n_phases = problem.phases.end_kind.shape[0]
+    resumable = np.zeros(n_phases, dtype=bool)
+    if problem.model == MODEL_6DOF:
+        return resumable
+    for p in range(first_phase + 1, n_phases):
+        before = slice(first_phase, p)
+        resumable[p] = not (np.any(problem.steering.laws[before] == LAW_GUIDED)
+                            or np.any(problem.phases.end_kind[before] == END_INSERTION))
+    return resumable
 
 
 NONFINITE_SCALED = 1e12  # what an infinite scaled residual becomes (signed) before the clip

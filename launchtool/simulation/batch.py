@@ -37,7 +37,7 @@ from numba.typed import List
 
 from launchtool.guidance.phase_start import PS_IGNITION
 from launchtool.simulation.problem import Problem
-from launchtool.simulation.propagator import SU_SIZE, propagate
+from launchtool.simulation.propagator import SU_SIZE, PhaseStarts, phase_starts, propagate
 from launchtool.simulation.results import (
     EventRecord,
     PhaseRecord,
@@ -70,6 +70,7 @@ class BatchResult:
     steps: np.ndarray  # (N, P) steps each phase took (0 if never reached)
     phase_ps: np.ndarray  # (N, P, PS_IGNITION + n_elements) each phase's start values
     events: np.ndarray  # (N, n_events, 2) when each mission event fired, the heating there
+    starts: PhaseStarts | None = None  # (N, P, ...) what each case held at each phase start
 
     def status(self, k: int) -> Status:
         """How case ``k`` ended."""
@@ -238,9 +239,23 @@ def _no_record(n_state: int) -> tuple[np.ndarray, ...]:
             np.zeros(0, dtype=np.int64))
 
 
+@dataclass(frozen=True)
+class Resume:
+    """Cases flown on from a base flight's phase starts (:class:`PhaseStarts`): case ``k``
+    from phase ``phases[k]`` of row ``row`` of ``base`` (None: of the batch itself, the
+    base row flown before), its rows before that phase the base's. A case is resumed only
+    where it flies the base's phases before that phase to the bit (the caller's promise:
+    the cases differ there in nothing those phases read) and the base reached it; a phase
+    at or before the hand-over's is flown in full."""
+
+    base: BatchResult | None
+    row: int
+    phases: Sequence[int]
+
+
 @njit(cache=True, parallel=True)
 def _threaded(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, phase_times,
-              steps, phase_ps, events):
+              steps, phase_ps, events, starts):
     # propagate itself, called with the arrays a single flight takes: the specialisation
     # of a single flight, linked here once (no per-case function between them to compile
     # and link everything again).
@@ -248,19 +263,24 @@ def _threaded(cases, y0s, t0, first_phase, ign0, status, t_end, y_end, summary, 
     for i in prange(status.shape[0]):
         k = np.int64(i)  # prange counts unsigned; the typed list indexes signed
         s, t, y, _ = propagate(
-            cases[k], y0s[k], t0, first_phase, ign0, events[k], steps[k], phase_times[k],
-            phase_ps[k], summary[k], np.zeros(0), np.zeros((0, n_state)), np.zeros((0, 1)),
-            np.zeros(0, dtype=np.int64))
+            cases[k], y0s[k], t0, first_phase, first_phase, ign0, events[k], steps[k],
+            phase_times[k], phase_ps[k], summary[k],
+            PhaseStarts(starts.state[k], starts.summary[k], starts.events[k]), np.zeros(0),
+            np.zeros((0, n_state)), np.zeros((0, 1)), np.zeros(0, dtype=np.int64))
         status[k] = s
         t_end[k] = t
         y_end[k] = y
 
 
 def propagate_cases(cases: list[Problem], start: Handover | None = None,
-                    threads: bool | None = None) -> BatchResult:
+                    threads: bool | None = None, keep_starts: bool = False,
+                    resume: Resume | None = None) -> BatchResult:
     """Fly every case from its own initial state, or all from one hand-over ``start``.
 
     ``threads`` None chooses: threads for batches of ``THREADED_MIN_CASES`` or more.
+    ``keep_starts``: the result keeps what each case held at each phase start
+    (:attr:`BatchResult.starts`). ``resume``: cases flown on from a base flight's phase
+    (:class:`Resume`; the serial loop only: threaded, every case is flown in full).
     """
     n = len(cases)
     first = cases[0]
@@ -275,28 +295,34 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
     else:
         y0s = np.repeat(start.state[None], n, axis=0)
         t0, first_phase, ign0 = start.time_s, start.phase, start.ignition_times
+    starts = phase_starts(n_phases if keep_starts else 0, y0s.shape[1], fired.shape[0], n)
     result = BatchResult(
         np.zeros(n, dtype=np.int64), np.zeros(n), np.zeros((n, y0s.shape[1])),
         np.zeros((n, SU_SIZE)), np.full((n, n_phases, 2), np.nan),
         np.zeros((n, n_phases), dtype=np.int64),
         np.zeros((n, n_phases, PS_IGNITION + n_elements)),
-        np.repeat(fired[None], n, axis=0))
+        np.repeat(fired[None], n, axis=0), starts if keep_starts else None)
     outputs = (result.status_codes, result.time_s, result.state, result.summary,
-               result.phase_times, result.steps, result.phase_ps, result.events)
+               result.phase_times, result.steps, result.phase_ps, result.events, starts)
     ign0 = np.asarray(ign0, dtype=np.float64)
+    t0, first_phase = float(t0), int(first_phase)
     if not (threads if threads is not None else n >= THREADED_MIN_CASES):
         # Each case's status read as it lands (cutoff_code: what cutoff_codes does for a
         # batch, on Python floats: ~2 us a case against ~25 us of array passes a batch,
         # which the optimiser's batches of one to a few cases pay every iteration).
         no_record = _no_record(y0s.shape[1])
         for k, case in enumerate(cases):
-            s, t, y, _ = propagate(case, y0s[k], float(t0), int(first_phase), ign0,
-                                   result.events[k], result.steps[k], result.phase_times[k],
-                                   result.phase_ps[k], result.summary[k], *no_record)
+            y0, t_start, p = y0s[k], t0, first_phase
+            if resume is not None:
+                y0, t_start, p = _resumed_from(result, k, resume, first_phase, y0, t0)
+            s, t, y, _ = propagate(case, y0, t_start, first_phase, p, ign0, result.events[k],
+                                   result.steps[k], result.phase_times[k], result.phase_ps[k],
+                                   result.summary[k], PhaseStarts(*(a[k] for a in starts)),
+                                   *no_record)
             result.time_s[k], result.state[k] = t, y
             result.status_codes[k] = cutoff_code(s, result.state[k], case.earth)
         return result
-    _threaded(typed_cases(cases), y0s, float(t0), int(first_phase), ign0, *outputs)
+    _threaded(typed_cases(cases), y0s, t0, first_phase, ign0, *outputs)
     if all(case.earth is first.earth for case in cases):
         mu, radius = first.earth.mu_m3_s2, first.earth.radius_m
     else:
@@ -304,3 +330,26 @@ def propagate_cases(cases: list[Problem], start: Handover | None = None,
         radius = np.array([case.earth.radius_m for case in cases])
     result.status_codes[:] = cutoff_codes(result.status_codes, result.state, mu, radius)
     return result
+
+
+def _resumed_from(result: BatchResult, k: int, resume: Resume, first_phase: int,
+                  y0: np.ndarray, t0: float) -> tuple[np.ndarray, float, int]:
+    """Where case ``k`` of ``result`` starts (state, time, phase) under ``resume``: at its
+    phase of the base flight, with its rows before that phase (and the events, the summary
+    and the starts kept there) the base's; else ``(y0, t0, first_phase)``."""
+    p = resume.phases[k]
+    base = result if resume.base is None else resume.base
+    row = resume.row
+    if p <= first_phase or (base is result and row >= k) or base.starts is None or (
+            np.isnan(base.phase_times[row, p, 0])):
+        return y0, t0, first_phase
+    result.phase_times[k, :p] = base.phase_times[row, :p]
+    result.steps[k, :p] = base.steps[row, :p]
+    result.phase_ps[k, :p] = base.phase_ps[row, :p]
+    kept = base.starts
+    result.events[k] = kept.events[row, p]
+    result.summary[k] = kept.summary[row, p]
+    if result.starts is not None:
+        for mine, theirs in zip(result.starts, kept, strict=True):
+            mine[k, :p] = theirs[row, :p]
+    return kept.state[row, p], float(base.phase_times[row, p, 0]), p

@@ -266,6 +266,26 @@ class Flight(NamedTuple):
     march_events: np.ndarray  # (N, EV_SIZE)
 
 
+class PhaseStarts(NamedTuple):
+    """What a flight held where each of its phases started, all a later flight needs to
+    fly on from there (:func:`propagate`'s ``start_phase``): the state, the placard
+    summary so far (its SU_EVALUATIONS slot: the derivative evaluations so far) and the
+    event rows (EV_* columns). Arrays of no rows keep nothing."""
+
+    state: np.ndarray  # (P, n_state)
+    summary: np.ndarray  # (P, SU_SIZE)
+    events: np.ndarray  # (P, n_events, EV_SIZE)
+
+
+def phase_starts(n_phases: int, n_state: int, n_events: int, cases: int | None = None
+                 ) -> PhaseStarts:
+    """Room for what a flight holds at each of its ``n_phases`` phase starts (zero: keeps
+    none); with ``cases``, for that many flights, the case first."""
+    lead = () if cases is None else (cases,)
+    return PhaseStarts(np.zeros((*lead, n_phases, n_state)), np.zeros((*lead, n_phases, SU_SIZE)),
+                       np.zeros((*lead, n_phases, n_events, EV_SIZE)))
+
+
 @linked_only
 def new_guidance(target: GuidanceTarget | NoGuidance) -> Guidance:
     """The guidance of a flight, not yet engaged."""
@@ -1781,17 +1801,27 @@ def _flight_status(status, integration_status, phase_status, kind):
 
 @once_a_flight
 @hot
-def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_times,
-                phase_ps, summary):
-    """The phases from ``first_phase`` on, from time ``t`` and state ``y`` (in place; ``ps``
-    the phase-start values), into ``flight`` and the outputs :func:`propagate` describes.
+def _fly_phases(problem, flight, first_phase, start_phase, ign0, t, y, ps, steps_out,
+                phase_times, phase_ps, summary, starts):
+    """The phases from ``start_phase`` on of a flight handed over at ``first_phase``, from
+    time ``t`` and state ``y`` (in place; ``ps`` the phase-start values, the previous
+    phase's when resuming), into ``flight`` and the outputs :func:`propagate` describes.
     Returns ``(status, t_end, rows)``."""
     dyn = dynamics_of(problem)
     local = flight.local
     status = STATUS_RUNNING
     row = 0
-    previous = _configured(dyn, phase_model(problem, first_phase), flight.events)
-    for p in range(first_phase, problem.phases.end_kind.shape[0]):
+    # (Resumed, the phase before is the one the hand-over continues from; the configured
+    # phase is a function of its index and the events fired: the one it ended in.)
+    previous = _configured(dyn, phase_model(problem, max(first_phase, start_phase - 1)),
+                           flight.events)
+    for p in range(start_phase, problem.phases.end_kind.shape[0]):
+        if p < starts.state.shape[0]:
+            copy_into(starts.state[p], y)
+            copy_into(starts.summary[p], summary)
+            starts.summary[p, SU_EVALUATIONS] = flight.ws[2][W_COUNT, WC_EVALUATIONS]
+            for i in range(flight.events.shape[0]):
+                copy_into(starts.events[p, i], flight.events[i])
         phase = _configured(dyn, phase_model(problem, p), flight.events)
         _hand_over(problem, dyn, previous, phase, first_phase, t, y, ign0, ps, flight)
         if p == first_phase and _events_ahead(dyn, flight.events):
@@ -1825,8 +1855,8 @@ def _fly_phases(problem, flight, first_phase, ign0, t, y, ps, steps_out, phase_t
 
 @cold
 @njit(cache=True)
-def propagate(problem, y0, t0, first_phase, ign0, events, steps_out, phase_times, phase_ps,
-              summary, rec_t, rec_y, rec_aux, rec_phase):
+def propagate(problem, y0, t0, first_phase, start_phase, ign0, events, steps_out,
+              phase_times, phase_ps, summary, starts, rec_t, rec_y, rec_aux, rec_phase):
     """Fly the phases from ``first_phase`` on, from state ``y0`` at time ``t0``.
 
     Starting later than phase 0 continues a flight handed over from another model: ``ign0``
@@ -1834,10 +1864,22 @@ def propagate(problem, y0, t0, first_phase, ign0, events, steps_out, phase_times
     mission event, EV_* columns) the events fired before (time NaN: not yet), and the
     attitude the first phase starts from is the steering record's initial pitch and yaw.
 
+    ``start_phase`` later than ``first_phase`` resumes such a flight where its phase
+    ``start_phase`` starts, from what a flight of the same phases before it kept there
+    (:class:`PhaseStarts`): ``y0``, ``t0`` and ``events`` its state, time and event rows
+    there, ``summary`` its summary so far, ``phase_ps[start_phase - 1]`` the phase-start
+    values of the phase before; the hand-over at ``start_phase`` is then the one the whole
+    flight makes there (continuing the previous phase's law), so the flight from there on
+    is the whole flight's to the bit (the rows of ``phase_times``, ``steps_out`` and
+    ``phase_ps`` before ``start_phase`` are left as they are). A problem with a rigid body
+    or a guidance engaged before ``start_phase`` is never resumed (the flight computer's
+    and the guidance's memories are not kept).
+
     Outputs: ``steps_out[p]`` steps used, ``phase_times[p] = (start, end)``, the phase-start
     values (ignition times included) of each phase, ``events`` with the firings of this
-    flight, the placard ``summary`` and, when ``rec_t`` has room, the recorded history
-    (time, phase and q-alpha alone when ``rec_aux`` has one column: :class:`Recorder`).
+    flight, the placard ``summary``, what the flight held at each phase's start when
+    ``starts`` has rows for it, and, when ``rec_t`` has room, the recorded history (time,
+    phase and q-alpha alone when ``rec_aux`` has one column: :class:`Recorder`).
     Returns ``(status, t_end, y_end, rows)``.
     """
     n_state = y0.shape[0]
@@ -1854,8 +1896,15 @@ def propagate(problem, y0, t0, first_phase, ign0, events, steps_out, phase_times
     flight.ws[2][W_COUNT, WC_ALL_CHANNELS] = (1.0 if rec_t.shape[0] > 0
                                               and rec_aux.shape[1] > 1 else 0.0)
     y = y0.copy()
-    summary[:] = 0.0
-    status, t, row = _fly_phases(problem, flight, first_phase, ign0, t0, y, np.zeros(n_ps),
-                                 steps_out, phase_times, phase_ps, summary)
+    ps = np.zeros(n_ps)
+    if start_phase > first_phase:
+        # Resumed: the count of evaluations goes on from the one kept with the summary.
+        copy_into(ps, phase_ps[start_phase - 1])
+        flight.ws[2][W_COUNT, WC_EVALUATIONS] = summary[SU_EVALUATIONS]
+        summary[SU_EVALUATIONS] = 0.0
+    else:
+        summary[:] = 0.0
+    status, t, row = _fly_phases(problem, flight, first_phase, start_phase, ign0, t0, y, ps,
+                                 steps_out, phase_times, phase_ps, summary, starts)
     summary[SU_EVALUATIONS] = flight.ws[2][W_COUNT, WC_EVALUATIONS]
     return status, t, y, min(row, rec_t.shape[0])

@@ -16,7 +16,12 @@ from launchtool.errors import InputError
 from launchtool.guidance.phase_start import PS_IGNITION
 from launchtool.guidance.steering import LAW_GUIDED, SP_A
 from launchtool.simulation.problem import Problem, ProblemInfo, compile_mission
-from launchtool.simulation.propagator import SU_EVALUATIONS, SU_SIZE, propagate
+from launchtool.simulation.propagator import (
+    SU_EVALUATIONS,
+    SU_SIZE,
+    phase_starts,
+    propagate,
+)
 from launchtool.simulation.results import (
     Placards,
     Status,
@@ -117,8 +122,9 @@ def fly(problem: Problem, info: ProblemInfo, record: bool | Literal["q_alpha"] =
     events = (unfired_events(problem.events.kind.shape[0]) if start.events is None
               else start.events.copy())
     status, t_end, y_end, rows = propagate(
-        problem, start.state, start.time_s, start.phase, start.ignition_times, events, steps,
-        phase_times, phase_ps, summary, rec_t, rec_y, rec_aux, rec_phase,
+        problem, start.state, start.time_s, start.phase, start.phase, start.ignition_times,
+        events, steps, phase_times, phase_ps, summary,
+        phase_starts(0, n_state, events.shape[0]), rec_t, rec_y, rec_aux, rec_phase,
     )
     layout = problem.layout
     trajectory = Trajectory(
