@@ -21,12 +21,14 @@ import numpy as np
 
 from launchtool.config.mission import InsertionTarget, Mission
 from launchtool.config.vehicle import G0_MPS2
-from launchtool.dynamics.state import MODEL_6DOF
-from launchtool.guidance.steering import LAW_GUIDED
 from launchtool.optimize.variables import CaseBuilder, VariableBinding
-from launchtool.simulation.batch import BatchResult, Resume, propagate_cases
+from launchtool.simulation.batch import (
+    BatchResult,
+    Resume,
+    propagate_cases,
+    resumable_phases,
+)
 from launchtool.simulation.orbit import orbit_conditions
-from launchtool.simulation.phases import END_INSERTION
 from launchtool.simulation.problem import Problem, ProblemInfo, phase_configuration
 from launchtool.simulation.results import PhaseRecord, Status
 from launchtool.simulation.run import Handover, start_of
@@ -330,23 +332,6 @@ class TrajectoryNLP:
         if self.reserve_kg is not None:
             return -evaluation.payload_kg / margin_scale_kg, eq, ineq
         return -evaluation.margin_kg / margin_scale_kg, eq, ineq
-
-
-def resumable_phases(problem: Problem, first_phase: int) -> np.ndarray:
-    """Which phases of ``problem``, handed over at ``first_phase``, a flight may be resumed
-    at (:func:`launchtool.simulation.propagator.propagate`'s ``start_phase``) and fly on
-    to the bit as the whole flight does: those after the first, in a point-mass model (the
-    6DOF flight computer's memory is not kept), after no guided phase (nor its guidance's
-    memory) and no insertion (after which the flight's status is no longer running)."""
-    n_phases = problem.phases.end_kind.shape[0]
-    resumable = np.zeros(n_phases, dtype=bool)
-    if problem.model == MODEL_6DOF:
-        return resumable
-    for p in range(first_phase + 1, n_phases):
-        before = slice(first_phase, p)
-        resumable[p] = not (np.any(problem.steering.laws[before] == LAW_GUIDED)
-                            or np.any(problem.phases.end_kind[before] == END_INSERTION))
-    return resumable
 
 
 NONFINITE_SCALED = 1e12  # what an infinite scaled residual becomes (signed) before the clip

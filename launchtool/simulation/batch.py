@@ -35,7 +35,10 @@ from numba.extending import (
 )
 from numba.typed import List
 
+from launchtool.dynamics.state import MODEL_6DOF
 from launchtool.guidance.phase_start import PS_IGNITION
+from launchtool.guidance.steering import LAW_GUIDED
+from launchtool.simulation.phases import END_INSERTION
 from launchtool.simulation.problem import Problem
 from launchtool.simulation.propagator import SU_SIZE, PhaseStarts, phase_starts, propagate
 from launchtool.simulation.results import (
@@ -251,6 +254,23 @@ class Resume:
     base: BatchResult | None
     row: int
     phases: Sequence[int]
+
+
+def resumable_phases(problem: Problem, first_phase: int) -> np.ndarray:
+    """Which phases of ``problem``, handed over at ``first_phase``, a flight may be resumed
+    at (:func:`propagate`'s ``start_phase``) and fly on to the bit as the whole flight
+    does: those after the first, in a point-mass model (the 6DOF flight computer's memory
+    is not kept), after no guided phase (nor its guidance's memory) and no insertion (after
+    which the flight's status is no longer running)."""
+    n_phases = problem.phases.end_kind.shape[0]
+    resumable = np.zeros(n_phases, dtype=bool)
+    if problem.model == MODEL_6DOF:
+        return resumable
+    for p in range(first_phase + 1, n_phases):
+        before = slice(first_phase, p)
+        resumable[p] = not (np.any(problem.steering.laws[before] == LAW_GUIDED)
+                            or np.any(problem.phases.end_kind[before] == END_INSERTION))
+    return resumable
 
 
 @njit(cache=True, parallel=True)
