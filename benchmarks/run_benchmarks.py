@@ -29,7 +29,7 @@ GUIDED = REPO / "missions" / "heavy_185km_guided.yaml"
 TARGETS = {
     "atmosphere_upper_grid_build_ms": "<= 1000 (paid at import by every process)",
     "trajectory_3dof_ms": "<= 0.6 (issue 22)",
-    "trajectory_enhanced_ms": "<= 1.15 x 3dof",
+    "trajectory_enhanced_ms": "<= 1.15 x 3dof (enhanced_to_3dof_ratio: the two flown in turn)",
     "trajectory_6dof_ms": "<= 60",
     "batch_3dof_trajectories_per_s": ">= 3000 (issue 22)",
     "evaluations_per_trajectory": "<= 2000",
@@ -114,10 +114,17 @@ def bench_trajectories(figures: dict[str, float]) -> None:
         lambda: fly(problem, info, record=False), 200) * 1e3
     figures["evaluations_per_trajectory"] = trajectory.evaluations
     figures["margin_3dof_kg"] = trajectory.propellant_margin_kg
+    problem_3dof, info_3dof = problem, info
     problem, info, _ = prepare(HEAVY, model="enhanced")
     fly(problem, info, record=False, model="enhanced")
     figures["trajectory_enhanced_ms"] = median_time(
         lambda: fly(problem, info, record=False, model="enhanced"), 200) * 1e3
+    # The ratio from the two flown in turn, in thread CPU: two medians taken one after the
+    # other see two machines on a shared host (1.06-1.17 in three runs of one afternoon).
+    three, enhanced = _interleaved_cpu(
+        lambda: fly(problem_3dof, info_3dof, record=False),
+        lambda: fly(problem, info, record=False, model="enhanced"), 200)
+    figures["enhanced_to_3dof_ratio"] = enhanced / three
     command = attitude_command_history(fly(problem, info, model="enhanced"))
     problem, info, _ = prepare(HEAVY, model="6dof", command=command)
     fly(problem, info, record=False, model="6dof")
@@ -567,9 +574,6 @@ def main() -> None:
     if not args.winds and not args.performance:
         bench_dispersions(figures, full=not args.quick)
         bench_availability(figures, full=not args.quick)
-    if not args.dispersions and not args.winds and not args.performance:
-        ratio = figures["trajectory_enhanced_ms"] / figures["trajectory_3dof_ms"]
-        figures["enhanced_to_3dof_ratio"] = ratio
     for key, value in figures.items():
         print(f"{key:44s} {value:12.4g}   {TARGETS.get(key, '')}")
     if args.json:
