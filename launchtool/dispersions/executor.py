@@ -87,8 +87,9 @@ class ProcessExecutor:
     at once, and this process only commits them. Otherwise, until the first chunk comes
     back from the pool (spawned processes still importing and warming, or forked ones
     unpickling the job), this process, warm from preparing the job, flies chunks itself,
-    the last ones first; the pool is given QUEUED_PER_WORKER chunks a process until then,
-    the rest once it flies. A chunk's table is the same whoever flies it.
+    the next in order (the set's small last chunks stay last: :func:`split`); the pool is
+    given QUEUED_PER_WORKER chunks a process until then, the rest once it flies. A chunk's
+    table is the same whoever flies it.
 
     Once every chunk is in, the processes are told to end and :meth:`run` returns without
     waiting for them (their exit is not the chunks' time); :meth:`close` waits."""
@@ -188,8 +189,8 @@ class ProcessExecutor:
             if starting:
                 submit(self.QUEUED_PER_WORKER * self.workers)
                 while queue and not any(future.done() for future in pending):
-                    # The pool still starts: this process flies the last chunk meanwhile.
-                    k, indices = queue.pop()
+                    # The pool still starts: this process flies the next chunk meanwhile.
+                    k, indices = queue.popleft()
                     yield k, flyer.fly_chunk(indices)
             submit(len(queue) + len(pending))  # the pool flies: every chunk left, at once
             while pending:
