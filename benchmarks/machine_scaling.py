@@ -47,15 +47,20 @@ def machine_speedup(mission: Path) -> float:
     for _ in range(2):
         pid = os.fork()
         if pid == 0:  # a child: fly, say its time, end without the parent's clean-up
-            os.close(read_end)
-            os.write(write_end, f"{_fly_many(problem, info, FLIGHTS):.6f}\n".encode())
-            os._exit(0)
+            try:  # (whatever happens: a child never runs on as the parent)
+                os.close(read_end)
+                os.write(write_end, f"{_fly_many(problem, info, FLIGHTS):.6f}\n".encode())
+            finally:
+                os._exit(0)
         children.append(pid)
     os.close(write_end)
     for pid in children:
         os.waitpid(pid, 0)
     with os.fdopen(read_end) as said:
-        two = max(float(line) for line in said.read().split())  # the slower child's
+        times = [float(line) for line in said.read().split()]
+    if len(times) != 2:
+        raise RuntimeError(f"{2 - len(times)} of the two flying processes failed")
+    two = max(times)  # the slower child's
     return 2.0 * one / two
 
 

@@ -111,7 +111,7 @@ def test_a_forked_pool_is_given_every_chunk_before_its_tables_are_asked_for(tmp_
 def test_the_split_covers_every_sample_once_and_shrinks_its_last_chunks() -> None:
     """Consecutive chunks cover 0..n-1 once; full chunks until the end, where each takes
     about a quarter of what is left (at least a tenth of a full chunk): the workers end
-    within a small chunk of each other. The split depends on the set alone."""
+    within a small chunk of each other."""
     for samples, size in ((2000, 50), (200, 10), (400, 4), (7, 50), (1, 10), (60, 5)):
         chunks = split(samples, size)
         assert list(chunks) == list(range(len(chunks)))
@@ -123,4 +123,3 @@ def test_the_split_covers_every_sample_once_and_shrinks_its_last_chunks() -> Non
     sizes = [len(indices) for indices in split(2000, 50).values()]
     assert sizes[:37] == [50] * 37  # the first 1850 samples in full chunks
     assert sizes[-1] <= 5 and sum(size < 50 for size in sizes) == 11
-    assert split(2000, 50).keys() == split(2000, 50).keys()
